@@ -24,7 +24,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -165,11 +165,13 @@ def _fmt_time(ns: float) -> str:
 
 
 def _code_size(lib_a: Path) -> dict[str, int]:
+    """text/data/bss of a static library: the totals over its objects (``size -t``)."""
     size = shutil.which("size")
     if size is None:
         return {}
-    text = subprocess.run([size, str(lib_a)], capture_output=True, text=True, check=True).stdout
-    values = text.splitlines()[1].split()
+    cmd = [size, "-t", str(lib_a)]
+    text = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    values = text.strip().splitlines()[-1].split()
     return {"text": int(values[0]), "data": int(values[1]), "bss": int(values[2])}
 
 
@@ -183,13 +185,13 @@ def run(
     reference_calls: int = 300,
     optimize: Sequence[str] = ("-O2",),
     time_cli: bool = True,
+    compare_one_piece: bool = True,
 ) -> Report:
     """Build the C controller of ``spec`` and time every way of taking one step."""
     import casadi as ca
 
     import itasc_spec
     from itasc_spec.backends.c import CConfig, emit_and_build, load
-    from itasc_spec.backends.c.build import build_executable
 
     spec = Path(spec)
     tmp = tempfile.TemporaryDirectory(prefix="itasc_bench_")
@@ -224,24 +226,23 @@ def run(
 
         # the C loop, linked against the built static library (the .so's very code)
         name = model.spec.name
-        q0 = ", ".join(repr(float(v)) for v in model.spec.robot.nominal_q)
-        driver = work / "bench_driver.c"
-        text = DRIVER.replace("PFXU", name.upper()).replace("PFX", name).replace("Q0", q0)
-        driver.write_text(text, encoding="utf-8")
-        exe = work / "bench_driver"
+        raw, info = _c_loop(model, folder, work / "driver", steps)
         lib_a = folder / f"lib{name}.a"
-        driver_config = CConfig(warnings=("-Wall", "-Wextra", "-Werror"))
-        build_executable([driver, lib_a], exe, driver_config, include=[folder])
-        samples = work / "samples.bin"
-        proc = subprocess.run(
-            [str(exe), str(steps), str(samples)], capture_output=True, text=True, check=True
-        )
-        info = json.loads(proc.stdout)
-        raw = np.fromfile(samples).reshape(3, steps)
         report.c_info = info
-        report.rows.append(Row(f"C {name}_step, C loop", raw[0], f"{steps} steps"))
+        parts = _parts(folder)
+        report.rows.append(Row(f"C {name}_step, C loop", raw[0], f"{steps} steps, {parts} pieces"))
         report.rows.append(Row(f"C {name}_eval (kernel only)", raw[1], f"{steps} calls"))
         timer = float(np.median(raw[2]))
+        if compare_one_piece and parts > 1:
+            # the same kernel as one function: what cutting it into pieces costs per step
+            one = work / f"{name}_one_piece"
+            _, single = emit_and_build(model, one, replace(config, piece_size=0))
+            assert single is not None
+            raw1, _ = _c_loop(model, one, work / "driver_one_piece", steps)
+            report.rows.append(
+                Row(f"C {name}_step, one-piece kernel", raw1[0], f"{steps} steps, 1 piece")
+            )
+            report.compile["gcc_one_piece_s"] = single.seconds
 
         # the Python loader, the CasADi Function, the reference: one consistent state
         lib = load(folder)
@@ -326,6 +327,32 @@ def run(
         tmp.cleanup()
 
 
+def _parts(folder: Path) -> int:
+    manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+    return int(manifest["c"]["kernel_parts"])
+
+
+def _c_loop(model: Any, folder: Path, work: Path, steps: int) -> tuple[np.ndarray, dict[str, Any]]:
+    """Time DRIVER linked against ``folder``'s libNAME.a: samples (step, eval, timer) and info."""
+    from itasc_spec.backends.c import CConfig
+    from itasc_spec.backends.c.build import build_executable
+
+    work.mkdir(parents=True, exist_ok=True)
+    name = model.spec.name
+    q0 = ", ".join(repr(float(v)) for v in model.spec.robot.nominal_q)
+    driver = work / "bench_driver.c"
+    text = DRIVER.replace("PFXU", name.upper()).replace("PFX", name).replace("Q0", q0)
+    driver.write_text(text, encoding="utf-8")
+    exe = work / "bench_driver"
+    driver_config = CConfig(warnings=("-Wall", "-Wextra", "-Werror"))
+    build_executable([driver, folder / f"lib{name}.a"], exe, driver_config, include=[folder])
+    samples = work / "samples.bin"
+    proc = subprocess.run(
+        [str(exe), str(steps), str(samples)], capture_output=True, text=True, check=True
+    )
+    return np.fromfile(samples).reshape(3, steps), json.loads(proc.stdout)
+
+
 def _reference(model: Any) -> tuple[Any, Callable[..., object]] | None:
     """(problem, reference_step) of the NumPy/Pinocchio oracle; None without tests/ or pinocchio."""
     if str(ROOT) not in sys.path:
@@ -375,7 +402,12 @@ def format_report(r: Report) -> str:
         f"compile spec → .so: {c['cli_wall_s']:.2f} s through `cli.py compile --target c` "
         f"(a fresh interpreter, imports included); in process {c['in_process_s']:.2f} s = "
         f"load + model {c['load_and_model_s']:.2f} s + codegen/templates "
-        f"{c['codegen_render_s']:.2f} s + gcc {c['gcc_s']:.2f} s",
+        f"{c['codegen_render_s']:.2f} s + gcc {c['gcc_s']:.2f} s"
+        + (
+            f" (the one-piece kernel: gcc {c['gcc_one_piece_s']:.2f} s)"
+            if "gcc_one_piece_s" in c
+            else ""
+        ),
     ]
     s = r.sizes
     code = (
@@ -419,6 +451,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, help="keep the generated files here (default: temporary)")
     p.add_argument("--opt", default="-O2", help="the library's optimisation flags (default -O2)")
     p.add_argument("--json", type=Path, help="also write the figures as JSON to this file")
+    p.add_argument(
+        "--no-one-piece",
+        action="store_true",
+        help="skip building and timing the kernel as one function for comparison",
+    )
 
 
 def run_from_args(args: argparse.Namespace, modes: dict[str, str] | None = None) -> int:
@@ -432,6 +469,7 @@ def run_from_args(args: argparse.Namespace, modes: dict[str, str] | None = None)
         casadi_calls=getattr(args, "casadi_calls", 2000),
         reference_calls=getattr(args, "reference_calls", 300),
         optimize=getattr(args, "opt", "-O2").split(),
+        compare_one_piece=not getattr(args, "no_one_piece", False),
     )
     print(format_report(report))
     if getattr(args, "json", None) is not None:

@@ -132,6 +132,7 @@ class CApi:
             "tolerances": dict(self.tolerances),
             "casadi_version": kernel.casadi_version,
             "kernel_instructions": kernel.n_instructions,
+            "kernel_parts": kernel.parts,  # units NAME.c compiles as (-DPREFIX_PART=k)
             "cflags": cflags,
         }
 

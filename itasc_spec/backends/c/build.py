@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from itasc_spec.backends.c.config import CConfig
+from itasc_spec.backends.c.config import CConfig, part_defines
 from itasc_spec.errors import BuildFailure
 
 
@@ -40,23 +42,40 @@ def run_tool(cmd: Sequence[str | Path], cwd: Path | None = None) -> float:
     return time.perf_counter() - start
 
 
-def build(folder: Path, name: str, config: CConfig | None = None) -> BuildResult:
-    """``NAME.c`` in ``folder`` → ``libNAME.so`` (and ``libNAME.a``), the Makefile's recipe."""
+def run_tools(cmds: Sequence[Sequence[str | Path]], cwd: Path | None = None) -> float:
+    """Run independent build commands, as many at a time as there are CPUs; the wall time."""
+    start = time.perf_counter()
+    if len(cmds) == 1:
+        run_tool(cmds[0], cwd=cwd)
+    else:
+        with ThreadPoolExecutor(max_workers=min(len(cmds), os.cpu_count() or 1)) as pool:
+            for job in [pool.submit(run_tool, cmd, cwd) for cmd in cmds]:
+                job.result()  # the first BuildError, after all have ended
+    return time.perf_counter() - start
+
+
+def build(folder: Path, name: str, config: CConfig | None = None, parts: int = 1) -> BuildResult:
+    """``NAME.c`` in ``folder`` → ``libNAME.so`` (and ``libNAME.a``), the Makefile's recipe:
+    one object per unit of the source (``parts``, see ``Kernel.parts``), compiled in parallel."""
     config = config or CConfig()
     folder = Path(folder)
-    obj = folder / f"{name}.o"
+    defines = part_defines(name, parts)
+    objects = [f"{name}.o"] if parts <= 1 else [f"{name}.part{k}.o" for k in range(parts)]
     shared = folder / f"lib{name}.so"
-    commands: list[tuple[str, ...]] = [
-        (config.cc, *config.cflags(), "-fPIC", "-c", f"{name}.c", "-o", obj.name),
-        (config.cc, "-shared", "-o", shared.name, obj.name, "-lm"),
+    compiles: list[tuple[str, ...]] = [
+        (config.cc, *config.cflags(), "-fPIC", *d, "-c", f"{name}.c", "-o", obj)
+        for d, obj in zip(defines, objects, strict=True)
     ]
+    links: list[tuple[str, ...]] = [(config.cc, "-shared", "-o", shared.name, *objects, "-lm")]
     ar = shutil.which("ar")
     static = folder / f"lib{name}.a" if ar else None
     if static is not None and ar is not None:
-        commands.append((ar, "rcs", static.name, obj.name))
-    seconds = sum(run_tool(cmd, cwd=folder) for cmd in commands)
-    obj.unlink()
-    return BuildResult(shared, static, seconds, tuple(commands))
+        links.append((ar, "rcs", static.name, *objects))
+    seconds = run_tools(compiles, cwd=folder)
+    seconds += sum(run_tool(cmd, cwd=folder) for cmd in links)
+    for obj in objects:
+        (folder / obj).unlink()
+    return BuildResult(shared, static, seconds, (*compiles, *links))
 
 
 def build_executable(

@@ -18,6 +18,18 @@ STRICT_WARNINGS: tuple[str, ...] = (
 )
 
 
+def part_macro(prefix: str) -> str:
+    """The macro that selects one unit of a controller's source split into parts."""
+    return f"{prefix.upper()}_PART"
+
+
+def part_defines(prefix: str, parts: int) -> list[tuple[str, ...]]:
+    """Per compilation unit of ``PREFIX.c``, its -D flag (one unit: no flag)."""
+    if parts <= 1:
+        return [()]
+    return [(f"-D{part_macro(prefix)}={k}",) for k in range(parts)]
+
+
 class Status(enum.IntFlag):
     """Bits of the status a controller step returns (``NAME_OK`` … in the C header).
 
@@ -56,6 +68,10 @@ class CConfig:
     a_ratio_tol: float = 1e-3  # the same for the rows of A W_q^-1/2 (sqrt(det G / Π G_ii))
     init_tol: float = 1e-12  # NAME_init iterates the closure until every residual is below this
     init_calls: int = 30  # … or this many kernel calls (as Model.closed_chi)
+    # Kernels longer than 1.5 × this many instructions are cut into pieces of about this size,
+    # each compiled as its own unit, in parallel (0: one piece). gcc's time grows faster than a
+    # function's length, so this also lowers the total compile time.
+    piece_size: int = 1000
 
     def cflags(self) -> list[str]:
         """Compiler flags for the controller's own source (without -fPIC or sanitizers)."""

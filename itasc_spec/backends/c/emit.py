@@ -50,7 +50,7 @@ def render(f: ca.Function, data: dict[str, Any], config: CConfig | None = None) 
     config = config or CConfig()
     name = data["name"]
     checked = with_checks(f)
-    kernel = generate_kernel(checked, name)
+    kernel = generate_kernel(checked, name, config.piece_size)
     api = describe(checked, data, kernel, config)
     context = {
         "p": name,
@@ -103,7 +103,7 @@ def emit_and_build(
             (tmp / fname).write_text(text, encoding="utf-8", newline="\n")
         write_manifest(model, tmp, sources.manifest_extra)
         if build_library:
-            result = build(tmp, name, config)
+            result = build(tmp, name, config, sources.kernel.parts)
     names = [*sources.files, "manifest.json"]
     if result is not None:
         names.append(result.shared.name)

@@ -14,6 +14,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from itasc_spec.backends.c.config import part_macro
+from itasc_spec.backends.c.partition import partition
+
 
 class KernelError(RuntimeError):
     """CasADi emitted something the embedded rules do not allow (or this module does not know)."""
@@ -45,7 +48,13 @@ _RES_NULL_CHECK = re.compile(r"if \(res\[(\d+)\]!=0\) res\[\1\]")
 
 @dataclass(frozen=True)
 class Kernel:
-    """C99 source of ``int PREFIX_kernel(arg, res, iw, w)`` and its work sizes."""
+    """C99 source of ``int PREFIX_kernel(arg, res, iw, w)`` and its work sizes.
+
+    A kernel of more than one piece (:mod:`partition`) is a dispatcher calling
+    ``PREFIX_k0_kernel`` … in turn, with the link between them in ``w[0 .. n_link)``. Piece k
+    is guarded by ``#if !defined(PREFIX_PART) || PREFIX_PART == k`` and the dispatcher is in
+    part 0, so ``NAME.c`` compiles either as one unit or as ``parts`` units in parallel.
+    """
 
     function: str  # the kernel's C name
     source: str  # prototypes and definitions: helpers, then the kernel
@@ -54,8 +63,11 @@ class Kernel:
     sz_iw: int  # as the generated code reports them (SX code keeps its scalars in locals)
     sz_w: int
     casadi_version: str
-    n_instructions: int
+    n_instructions: int  # of the step Function (before partitioning)
     signature: str  # CasADi's one-line description of the Function
+    parts: int = 1  # translation units NAME.c is built from (the pieces of the kernel)
+    n_link: int = 0  # doubles passed between pieces
+    part_macro: str = ""  # PREFIX_PART: selects the unit to compile ("" for one part)
 
 
 def dense(f: ca.Function) -> ca.Function:
@@ -69,11 +81,56 @@ def dense(f: ca.Function) -> ca.Function:
     return ca.Function(f.name(), ins, outs, f.name_in(), f.name_out(), {"cse": True})
 
 
-def generate_kernel(f: ca.Function, prefix: str) -> Kernel:
-    """CasADi C code of the SX Function ``f`` (dense in and out), as ``PREFIX_kernel``."""
+def generate_kernel(f: ca.Function, prefix: str, piece_size: int = 0) -> Kernel:
+    """CasADi C code of the SX Function ``f`` as ``PREFIX_kernel``: one function, or, if
+    ``piece_size`` > 0 and ``f`` has more than 1.5 × that many instructions, pieces of about
+    ``piece_size`` instructions behind a dispatcher (see :class:`Kernel`)."""
     if not f.is_a("SXFunction"):
         raise KernelError(f"the step Function must be an SX Function, got {f.class_name()}")
     f = dense(f)
+    if piece_size <= 0 or f.n_instructions() <= 1.5 * piece_size:
+        return _single(f, prefix)
+    split = partition(f, piece_size)
+    pieces = [_single(pc.function, f"{prefix}_k{k}") for k, pc in enumerate(split.pieces)]
+    macro = part_macro(prefix)
+    guard = f"#if !defined({macro}) || {macro} == {{k}}\n"
+    sources = [guard.format(k=k) + code.source + "#endif\n" for k, code in enumerate(pieces)]
+    fn = f"{prefix}_kernel"
+    params = "const double *const *arg, double *const *res, int *iw, double *w"
+    link = ", ".join([f"arg[{i}]" for i in range(f.n_in())] + ["w"])
+    body = [f"    const double *const a[{f.n_in() + 1}] = {{{link}}};\n"]
+    for k, pc in enumerate(split.pieces[:-1]):
+        body.append(f"    double *const r{k}[1] = {{w + {pc.offset}}};\n")
+    for k, code in enumerate(pieces):
+        res = f"r{k}" if k < len(pieces) - 1 else "res"
+        call = f"{code.function}(a, {res}, iw, w + {split.n_link})"
+        body.append(f"    return {call};\n" if res == "res" else f"    (void){call};\n")
+    protos = "".join(f"int {code.function}({params});\n" for code in pieces)
+    dispatcher = (
+        guard.format(k=0)
+        + protos
+        + f"int {fn}({params});\nint {fn}({params}) {{\n"
+        + "".join(body)
+        + "}\n#endif\n"
+    )
+    return Kernel(
+        fn,
+        "\n".join([*sources, dispatcher]),
+        f.n_in(),
+        f.n_out(),
+        max(code.sz_iw for code in pieces),
+        split.n_link + max(code.sz_w for code in pieces),
+        pieces[0].casadi_version,
+        f.n_instructions(),
+        _signature(f),
+        len(pieces),
+        split.n_link,
+        macro,
+    )
+
+
+def _single(f: ca.Function, prefix: str) -> Kernel:
+    """CasADi C code of the SX Function ``f`` (dense in and out) as one ``PREFIX_kernel``."""
     cg = ca.CodeGenerator(
         f"{prefix}_casadi",
         {"casadi_real": "double", "casadi_int": "int", "with_header": False, "with_mem": False},
@@ -122,6 +179,11 @@ def generate_kernel(f: ca.Function, prefix: str) -> Kernel:
         f.n_instructions(),
         signature,
     )
+
+
+def _signature(f: ca.Function) -> str:
+    """``name:(inputs)->(outputs)``, as CasADi's code generator describes ``f``."""
+    return str(f).removesuffix(f" {f.class_name()}")
 
 
 def _check_body(body: str, prefix: str) -> None:

@@ -57,6 +57,7 @@ class FmuSources:
     variables: Variables
     api: CApi
     manifest_extra: dict[str, Any]
+    parts: int  # units the controller's NAME.c compiles as (Kernel.parts)
 
 
 def fmi_headers() -> dict[str, str]:
@@ -214,7 +215,7 @@ def render(
         },
         "c": api.manifest_section(capsule.kernel, f"{name}.fmu", config.c.cflags()),
     }
-    return FmuSources(name, guid, files, variables, api, extra)
+    return FmuSources(name, guid, files, variables, api, extra, capsule.kernel.parts)
 
 
 def _zip(files: dict[str, bytes]) -> bytes:
@@ -256,7 +257,7 @@ def emit_and_build(
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_text(text, encoding="utf-8", newline="\n")
         if build_library:
-            result = build_binary(tree, name, config)
+            result = build_binary(tree, name, config, sources.parts)
         content = {
             p.relative_to(tree).as_posix(): p.read_bytes() for p in tree.rglob("*") if p.is_file()
         }
