@@ -1,13 +1,19 @@
-"""Read a URDF (with yourdfpy) into the serial chain from its root link to a chosen link."""
+"""A URDF's kinematic tree (read by :mod:`itasc_spec.robots.urdf_xml`) and its serial chains.
+
+:func:`read_urdf` checks that the file is one tree of revolute, continuous, prismatic and fixed
+joints; :meth:`UrdfRobot.chain` gives the joints from the root link to a chosen link. yourdfpy is
+not used here (it imports trimesh, scipy and networkx); the tests compare against it.
+"""
 
 from __future__ import annotations
 
 import functools
-import logging
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from itasc_spec.robots.urdf_xml import read_urdf_tree, urdf_error
 
 _HERE = Path(__file__).resolve().parent
 BUILTIN_ROBOTS: dict[str, Path] = {"lwr": _HERE / "lwr.urdf"}
@@ -58,50 +64,70 @@ def resolve_urdf(name: str, relative_to: Path) -> Path:
     return path if path.is_absolute() else (relative_to / path).resolve()
 
 
-@functools.lru_cache(maxsize=16)
-def _load(path: Path) -> object:
-    import yourdfpy
-
-    logging.getLogger("yourdfpy").setLevel(logging.ERROR)
-    return yourdfpy.URDF.load(
-        str(path),
-        build_scene_graph=False,
-        load_meshes=False,
-        build_collision_scene_graph=False,
-        load_collision_meshes=False,
-    )
+_SUPPORTED = "revolute, continuous, prismatic or fixed"
 
 
 @functools.lru_cache(maxsize=16)
 def read_urdf(path: Path) -> UrdfRobot:
-    """Parse ``path``; raises ``ValueError`` with a readable reason if it is not a usable URDF."""
-    try:
-        urdf = _load(path)
-    except Exception as exc:  # yourdfpy raises many kinds; report them as one
-        raise ValueError(f"cannot read URDF {path}: {exc}") from None
-    robot = urdf.robot  # type: ignore[attr-defined]
+    """Parse ``path``; raises ``ValueError`` (``FILE:LINE: ...``) if it is not a usable URDF."""
+    tree = read_urdf_tree(path)
     joints: dict[str, ChainJoint] = {}
     parent_joint: dict[str, str] = {}
-    for j in robot.joints:
+    line_of: dict[str, int] = {}  # joint name -> line
+    for j in tree.joints:
+        where = tree.where(j.line)
         kind = "revolute" if j.type == "continuous" else j.type
         if kind not in ("revolute", "prismatic", "fixed"):
-            raise ValueError(f"joint '{j.name}' has unsupported type '{j.type}'")
-        origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
-        axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
-        if kind != "fixed":
-            axis = axis / np.linalg.norm(axis)
+            raise urdf_error(
+                where, f"joint '{j.name}' has unsupported type '{j.type}'; expected {_SUPPORTED}"
+            )
+        axis = j.axis if kind == "fixed" else j.axis / np.linalg.norm(j.axis)
         lim = j.limit
         lower = -np.inf if lim is None or lim.lower is None or j.type == "continuous" else lim.lower
         upper = np.inf if lim is None or lim.upper is None or j.type == "continuous" else lim.upper
-        effort = np.inf if lim is None or lim.effort is None else float(lim.effort)
+        effort = np.inf if lim is None or lim.effort is None else lim.effort
         joints[j.name] = ChainJoint(
-            j.name, kind, origin, axis, float(lower), float(upper), effort, j.parent, j.child
+            j.name,
+            kind,
+            j.origin,
+            axis,
+            float(lower),
+            float(upper),
+            float(effort),
+            j.parent,
+            j.child,
         )
+        line_of[j.name] = j.line
         if j.child in parent_joint:
-            raise ValueError(f"link '{j.child}' has two parent joints")
+            first = parent_joint[j.child]
+            raise urdf_error(
+                where,
+                f"link '{j.child}' has two parent joints ('{first}' at line {line_of[first]} "
+                f"and '{j.name}'); expected one parent joint per link",
+            )
         parent_joint[j.child] = j.name
-    links = tuple(link.name for link in robot.links)
-    roots = [name for name in links if name not in parent_joint]
+    links = tuple(link.name for link in tree.links)
+    roots = [link for link in tree.links if link.name not in parent_joint]
     if len(roots) != 1:
-        raise ValueError(f"URDF must be one tree with one root link, found roots {roots}")
-    return UrdfRobot(path, roots[0], links, joints, parent_joint)
+        line = tree.line if not roots else roots[1].line
+        raise urdf_error(
+            tree.where(line),
+            "URDF must be one tree with one root link, found roots "
+            f"{[link.name for link in roots]}; expected every other link to be a joint's child",
+        )
+    reaches_root = {roots[0].name}
+    for link in links:  # with one root, a link that does not reach it hangs off a cycle
+        path_up: dict[str, None] = {}
+        at = link
+        while at not in reaches_root:
+            if at in path_up:
+                joint = parent_joint[at]
+                raise urdf_error(
+                    tree.where(line_of[joint]),
+                    f"joint '{joint}' closes a cycle of joints through link '{at}'; "
+                    "expected a tree",
+                )
+            path_up[at] = None
+            at = joints[parent_joint[at]].parent
+        reaches_root.update(path_up)
+    return UrdfRobot(path, roots[0].name, links, joints, parent_joint)
