@@ -1,0 +1,374 @@
+/* ---- part 2: capsule --------------------------------------------------------------------- */
+#if !defined(CYLINDER_LWR_PART) || CYLINDER_LWR_PART == 0
+
+int cylinder_lwr_finite(const double *x, int n);
+int cylinder_lwr_finite(const double *x, int n) {
+    /* x - x is 0 for a finite x and NaN for NaN/Inf (NaN == 0 is false); no branches */
+    int ok = 1;
+    int i;
+    for (i = 0; i < n; ++i) {
+        ok &= x[i] - x[i] == 0;
+    }
+    return ok;
+}
+
+cylinder_lwr_params cylinder_lwr_default_params(void) {
+    cylinder_lwr_params p;
+    p.w[0] = 0.8;
+    p.w[1] = 0.8;
+    p.w[2] = 0;
+    p.w[3] = 0;
+    p.w[4] = 0;
+    p.w[5] = 0;
+    p.kp[0] = 5;
+    p.kp[1] = 5;
+    p.kp[2] = 5;
+    p.kp[3] = 5;
+    p.kp[4] = 5;
+    p.kp[5] = 5;
+    p.conflict_weights[0] = 1;
+    p.conflict_weights[1] = 1;
+    p.conflict_weights[2] = 1;
+    p.conflict_weights[3] = 1;
+    p.conflict_weights[4] = 1;
+    p.conflict_weights[5] = 1;
+    p.joint_stiffness[0] = 1000;
+    p.joint_stiffness[1] = 1000;
+    p.joint_stiffness[2] = 1000;
+    p.joint_stiffness[3] = 1000;
+    p.joint_stiffness[4] = 1000;
+    p.joint_stiffness[5] = 1000;
+    p.joint_stiffness[6] = 1000;
+    p.joint_weights[0] = 1;
+    p.joint_weights[1] = 1;
+    p.joint_weights[2] = 1;
+    p.joint_weights[3] = 1;
+    p.joint_weights[4] = 1;
+    p.joint_weights[5] = 1;
+    p.joint_weights[6] = 1;
+    p.damping = 0.01;
+    p.period = 0.001;
+    p.compliance_cylinder[0] = 0;
+    p.compliance_cylinder[1] = 0;
+    p.compliance_cylinder[2] = 0;
+    p.compliance_cylinder[3] = 0;
+    p.compliance_cylinder[4] = 0;
+    p.compliance_cylinder[5] = 0;
+    p.compliance_cylinder[6] = 0;
+    p.compliance_cylinder[7] = 0;
+    p.compliance_cylinder[8] = 0;
+    p.compliance_cylinder[9] = 0;
+    p.compliance_cylinder[10] = 0;
+    p.compliance_cylinder[11] = 0;
+    p.compliance_cylinder[12] = 0;
+    p.compliance_cylinder[13] = 0;
+    p.compliance_cylinder[14] = 0;
+    p.compliance_cylinder[15] = 0;
+    p.compliance_cylinder[16] = 0;
+    p.compliance_cylinder[17] = 0;
+    p.compliance_cylinder[18] = 0;
+    p.compliance_cylinder[19] = 0;
+    p.compliance_cylinder[20] = 0;
+    p.compliance_cylinder[21] = 0;
+    p.compliance_cylinder[22] = 0;
+    p.compliance_cylinder[23] = 0;
+    p.compliance_cylinder[24] = 0;
+    p.compliance_cylinder[25] = 0;
+    p.compliance_cylinder[26] = 0;
+    p.compliance_cylinder[27] = 0;
+    p.compliance_cylinder[28] = 0;
+    p.compliance_cylinder[29] = 0;
+    p.compliance_cylinder[30] = 0;
+    p.compliance_cylinder[31] = 0;
+    p.compliance_cylinder[32] = 0;
+    p.compliance_cylinder[33] = 0;
+    p.compliance_cylinder[34] = 0;
+    p.compliance_cylinder[35] = 0;
+    return p;
+}
+
+int cylinder_lwr_check_params(const cylinder_lwr_params *p);
+int cylinder_lwr_check_params(const cylinder_lwr_params *p) {
+    int i, ok = 1;
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        ok = ok && p->w[i] >= 0 && p->w[i] <= 1;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        ok = ok && p->kp[i] >= 0 && p->kp[i] - p->kp[i] == 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        ok = ok && p->conflict_weights[i] > 0 && p->conflict_weights[i] - p->conflict_weights[i] == 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        ok = ok && p->joint_stiffness[i] > 0 && p->joint_stiffness[i] - p->joint_stiffness[i] == 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        ok = ok && p->joint_weights[i] > 0 && p->joint_weights[i] - p->joint_weights[i] == 0;
+    }
+    {
+        ok = ok && p->damping >= 0 && p->damping - p->damping == 0;
+    }
+    {
+        ok = ok && p->period > 0 && p->period - p->period == 0;
+    }
+    for (i = 0; i < 36; ++i) {
+        ok = ok && p->compliance_cylinder[i] - p->compliance_cylinder[i] == 0;
+    }
+    (void)i;
+    return ok ? CYLINDER_LWR_OK : CYLINDER_LWR_INVALID_PARAMS;
+}
+
+int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_params *params) {
+    if (cylinder_lwr_check_params(params) != CYLINDER_LWR_OK) {
+        return CYLINDER_LWR_INVALID_PARAMS;
+    }
+    c->params = *params;
+    return CYLINDER_LWR_OK;
+}
+
+int cylinder_lwr_set_state(cylinder_lwr_controller *c, const double q_cmd[CYLINDER_LWR_NQ], const double chi_f[CYLINDER_LWR_NCHI]) {
+    int i;
+    if (!cylinder_lwr_finite(q_cmd, CYLINDER_LWR_NQ) || !cylinder_lwr_finite(chi_f, CYLINDER_LWR_NCHI)) {
+        return CYLINDER_LWR_NONFINITE_INPUT;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        c->q_cmd[i] = q_cmd[i];
+    }
+    for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+        c->chi_f[i] = chi_f[i];
+    }
+    return CYLINDER_LWR_OK;
+}
+
+void cylinder_lwr_get_state(const cylinder_lwr_controller *c, double q_cmd[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]) {
+    int i;
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        q_cmd[i] = c->q_cmd[i];
+    }
+    for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+        chi_f[i] = c->chi_f[i];
+    }
+}
+
+void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out);
+void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
+    c->arg[0] = in->q;
+    c->arg[1] = c->q_cmd;
+    c->arg[2] = in->tau_ext;
+    c->arg[3] = c->chi_f;
+    c->arg[4] = in->y_d;
+    c->arg[5] = in->y_d_dot;
+    c->arg[6] = in->tau_y_d;
+    c->arg[7] = in->tau_y_d_dot;
+    c->arg[8] = c->params.w;
+    c->arg[9] = c->params.kp;
+    c->arg[10] = c->params.conflict_weights;
+    c->arg[11] = c->params.joint_stiffness;
+    c->arg[12] = c->params.joint_weights;
+    c->arg[13] = &c->params.damping;
+    c->arg[14] = &c->params.period;
+    c->arg[15] = c->params.compliance_cylinder;
+    c->res[0] = out->qdot_d;
+    c->res[1] = out->q_cmd;
+    c->res[2] = out->chi_f;
+    c->res[3] = out->closure_residual;
+    c->res[4] = out->y;
+    c->res[5] = out->ydot_d;
+    c->res[6] = out->tau_y;
+    c->res[7] = out->C_y;
+    c->res[8] = out->J_vkc;
+    c->res[9] = out->A;
+    c->res[10] = out->jf_ratio;
+    c->res[11] = &out->a_ratio;
+}
+
+/* status bits of a kernel result in out */
+int cylinder_lwr_check(const cylinder_lwr_outputs *out);
+int cylinder_lwr_check(const cylinder_lwr_outputs *out) {
+    int status = CYLINDER_LWR_OK;
+    int t;
+    for (t = 0; t < CYLINDER_LWR_NT; ++t) {
+        if (!(out->closure_residual[t] <= CYLINDER_LWR_CLOSURE_TOL)) {
+            status |= CYLINDER_LWR_CLOSURE_NOT_CONVERGED;
+        }
+        if (!(out->jf_ratio[t] >= CYLINDER_LWR_JF_RATIO_TOL)) {
+            status |= CYLINDER_LWR_SINGULAR_JF;
+        }
+    }
+    if (!(out->a_ratio >= CYLINDER_LWR_A_RATIO_TOL)) {
+        status |= CYLINDER_LWR_SINGULAR_A;
+    }
+    if (!(cylinder_lwr_finite(out->q_cmd, CYLINDER_LWR_NQ) & cylinder_lwr_finite(out->qdot_d, CYLINDER_LWR_NQ) &
+          cylinder_lwr_finite(out->ydot_d, CYLINDER_LWR_NY) & cylinder_lwr_finite(out->chi_f, CYLINDER_LWR_NCHI))) {
+        status |= CYLINDER_LWR_NONFINITE_RESULT;
+    }
+    return status;
+}
+
+/* a held step: q_cmd and chi_f from the (unchanged) state, zero velocities */
+void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_outputs *out);
+void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_outputs *out) {
+    int i;
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        out->q_cmd[i] = c->q_cmd[i];
+        out->qdot_d[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        out->ydot_d[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+        out->chi_f[i] = c->chi_f[i];
+    }
+}
+
+int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]) {
+    int i, k, status;
+    if (params != 0 && cylinder_lwr_check_params(params) != CYLINDER_LWR_OK) {
+        return CYLINDER_LWR_INVALID_PARAMS;
+    }
+    if (!cylinder_lwr_finite(q0, CYLINDER_LWR_NQ)) {
+        return CYLINDER_LWR_NONFINITE_INPUT;
+    }
+    c->params = params != 0 ? *params : cylinder_lwr_default_params();
+    if (cylinder_lwr_check_params(&c->params) != CYLINDER_LWR_OK) {
+        return CYLINDER_LWR_INVALID_PARAMS;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        c->q_cmd[i] = q0[i];
+    }
+    c->chi_f[0] = -0.05;
+    c->chi_f[1] = 1.5708;
+    c->chi_f[2] = -0.45;
+    c->chi_f[3] = 3.1416;
+    c->chi_f[4] = 0;
+    c->chi_f[5] = -1.5708;
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        c->init_in.q[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        c->init_in.tau_ext[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        c->init_in.y_d[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        c->init_in.y_d_dot[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        c->init_in.tau_y_d[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        c->init_in.tau_y_d_dot[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        c->init_in.q[i] = q0[i];
+    }
+    /* as Model.closed_chi: step from the warm start until every residual < INIT_TOL */
+    cylinder_lwr_bind(c, &c->init_in, &c->init_out);
+    for (k = 0; k < CYLINDER_LWR_INIT_CALLS; ++k) {
+        int closed = 1;
+        (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
+        if (!cylinder_lwr_finite(c->init_out.chi_f, CYLINDER_LWR_NCHI)) {
+            break;
+        }
+        for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+            c->chi_f[i] = c->init_out.chi_f[i];
+        }
+        for (i = 0; i < CYLINDER_LWR_NT; ++i) {
+            closed = closed && c->init_out.closure_residual[i] < CYLINDER_LWR_INIT_TOL;
+        }
+        if (closed) {
+            break;
+        }
+    }
+    status = cylinder_lwr_check(&c->init_out);
+    if (status & (CYLINDER_LWR_CLOSURE_NOT_CONVERGED | CYLINDER_LWR_NONFINITE_RESULT)) {
+        c->chi_f[0] = -0.05;
+        c->chi_f[1] = 1.5708;
+        c->chi_f[2] = -0.45;
+        c->chi_f[3] = 3.1416;
+        c->chi_f[4] = 0;
+        c->chi_f[5] = -1.5708;
+    }
+    c->init_out.status = status;
+    return status;
+}
+
+int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
+    int i, status;
+    if (!(cylinder_lwr_finite(in->q, CYLINDER_LWR_NQ) &
+          cylinder_lwr_finite(in->tau_ext, CYLINDER_LWR_NQ) &
+          cylinder_lwr_finite(in->y_d, CYLINDER_LWR_NY) &
+          cylinder_lwr_finite(in->y_d_dot, CYLINDER_LWR_NY) &
+          cylinder_lwr_finite(in->tau_y_d, CYLINDER_LWR_NY) &
+          cylinder_lwr_finite(in->tau_y_d_dot, CYLINDER_LWR_NY))) {
+        cylinder_lwr_hold(c, out);
+        for (i = 0; i < CYLINDER_LWR_NT; ++i) {
+            out->closure_residual[i] = NAN; /* not computed */
+        }
+        for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+            out->y[i] = NAN; /* not computed */
+        }
+        for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+            out->tau_y[i] = NAN; /* not computed */
+        }
+        for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NY; ++i) {
+            out->C_y[i] = NAN; /* not computed */
+        }
+        for (i = 0; i < CYLINDER_LWR_NCHI * 6; ++i) {
+            out->J_vkc[i] = NAN; /* not computed */
+        }
+        for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NQ; ++i) {
+            out->A[i] = NAN; /* not computed */
+        }
+        for (i = 0; i < CYLINDER_LWR_NT; ++i) {
+            out->jf_ratio[i] = NAN; /* not computed */
+        }
+        out->a_ratio = NAN; /* not computed */
+        out->status = CYLINDER_LWR_NONFINITE_INPUT;
+        return out->status;
+    }
+    cylinder_lwr_bind(c, in, out);
+    (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
+    status = cylinder_lwr_check(out);
+    if (status & CYLINDER_LWR_HOLDS) {
+        cylinder_lwr_hold(c, out);
+    } else {
+        for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+            c->q_cmd[i] = out->q_cmd[i];
+        }
+        for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+            c->chi_f[i] = out->chi_f[i];
+        }
+    }
+    out->status = status;
+    return status;
+}
+
+int cylinder_lwr_eval(cylinder_lwr_controller *c, const double *const *arg, double *const *res) {
+    c->res[0] = res[0];
+    c->res[1] = res[1];
+    c->res[2] = res[2];
+    c->res[3] = res[3];
+    c->res[4] = res[4];
+    c->res[5] = res[5];
+    c->res[6] = res[6];
+    c->res[7] = res[7];
+    c->res[8] = res[8];
+    c->res[9] = res[9];
+    c->res[10] = c->init_out.jf_ratio;
+    c->res[11] = &c->init_out.a_ratio;
+    return cylinder_lwr_kernel(arg, c->res, c->iw, c->w);
+}
+
+void cylinder_lwr_sizes(int sizes[4]) {
+    sizes[0] = (int)sizeof(cylinder_lwr_inputs);
+    sizes[1] = (int)sizeof(cylinder_lwr_params);
+    sizes[2] = (int)sizeof(cylinder_lwr_outputs);
+    sizes[3] = (int)sizeof(cylinder_lwr_controller);
+}
+
+const char *cylinder_lwr_spec_sha256(void) {
+    return CYLINDER_LWR_SPEC_SHA256;
+}
+#endif
