@@ -264,12 +264,25 @@ def test_two_controllers_are_independent(built: Built) -> None:
 def test_set_params_validates_and_applies(built: Built) -> None:
     model, c = built.model, built.lib.controller()
     before = c.params
-    for bad in ({"period": -1e-3}, {"w": np.full(model.m, np.nan)}, {"joint_weights": 0.0}):
+    bads: list[dict[str, Any]] = [
+        {"period": -1e-3},
+        {"w": np.full(model.m, np.nan)},
+        {"joint_weights": 0.0},
+    ]
+    for obj in model.spec.objects:  # the FMU's rule too: finite, diagonal >= 0
+        key = f"compliance_{obj.name}"
+        bads.append({key: np.diag([1e-4, 1e-4, -1e-9, 0, 0, 0])})
+        bads.append({key: np.where(np.eye(6) > 0, 1e-4, np.inf)})
+    for bad in bads:
         name = next(iter(bad))
         value = np.broadcast_to(np.asarray(bad[name], dtype=float), before[name].shape)
         with pytest.raises(ValueError, match="refused"):
             c.set_params({name: value})
         np.testing.assert_array_equal(c.params[name], before[name])
+    for obj in model.spec.objects:  # off the diagonal any finite value (the spec checks PSD)
+        key = f"compliance_{obj.name}"
+        c.set_params({key: np.diag(np.full(6, 1e-4)) + np.triu(np.full((6, 6), -1e-5), 1)})
+        c.set_params({key: before[key]})
     w = np.linspace(0, 1, model.m)
     c.set_params({"w": w, "kp": np.full(model.m, 2.0)})
     inputs = model.default_inputs()

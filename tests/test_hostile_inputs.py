@@ -36,7 +36,7 @@ import pytest
 
 import itasc_spec
 from itasc_spec.backends.c import CConfig, emit_and_build
-from itasc_spec.backends.c.api import PARAM_RANGE
+from itasc_spec.backends.c.api import param_range
 from itasc_spec.backends.c.build import build_executable, run_tool
 from itasc_spec.model import Model
 from tests.c_support import (
@@ -86,7 +86,13 @@ OTHER_KINDS = (
 # -O0 under the sanitizers (every access instrumented; compiling is the larger cost), -O1 -g for
 # valgrind (its cost is the run)
 OPTIMIZE = {True: ("-O0",), False: ("-O1", "-g")}
-CHECK = {"unit": "HD_UNIT", "nonneg": "HD_NONNEG", "pos": "HD_POS", "finite": "HD_FINITE"}
+CHECK = {
+    "unit": "HD_UNIT",
+    "nonneg": "HD_NONNEG",
+    "pos": "HD_POS",
+    "finite": "HD_FINITE",
+    "compliance": "HD_COMPLIANCE",
+}
 
 
 @dataclass
@@ -188,7 +194,7 @@ def layout_header(capsule: Capsule, manifest: dict) -> str:
     def table(name: str, struct: str, fields: list[dict], checked: bool) -> None:
         lines.append(f"static const hd_field {name}[] = {{")
         for f in fields:
-            check = CHECK[PARAM_RANGE.get(f["signal"], "finite")] if checked else "HD_FINITE"
+            check = CHECK[param_range(f["signal"])] if checked else "HD_FINITE"
             offset = f"offsetof({p}_{struct}, {f['name']})"
             lines.append(f'    {{"{f["name"]}", {offset}, {int(f["size"])}, {check}}},')
         lines.append("};")
@@ -337,11 +343,8 @@ class Fmu:
 
 
 def fmu_checks(block: dict) -> str:
-    """The range fmi2SetReal demands of a parameter: the capsule's, and for a compliance matrix
-    also a diagonal >= 0 (the FMU's own rule)."""
-    if block["signal"].startswith("compliance_"):
-        return "HD_COMPLIANCE"
-    return CHECK[PARAM_RANGE.get(block["signal"], "finite")]
+    """The range fmi2SetReal demands of a parameter: the capsule's."""
+    return CHECK[param_range(block["signal"])]
 
 
 def fmu_layout_header(fmu: Fmu, manifest: dict) -> str:

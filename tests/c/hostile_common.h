@@ -91,7 +91,7 @@ static int hd_all_zero(const double *x, int n) {
 #define HD_UNIT 1       /* [0, 1] */
 #define HD_NONNEG 2     /* >= 0 */
 #define HD_POS 3        /* > 0 */
-#define HD_COMPLIANCE 4 /* finite, diagonal >= 0 (the FMU's rule for a 6x6 compliance) */
+#define HD_COMPLIANCE 4 /* finite, diagonal >= 0 (a 6x6 compliance, column-major) */
 
 static int value_valid(double x, int check) {
     if (!isfinite(x)) return 0;
@@ -99,9 +99,12 @@ static int value_valid(double x, int check) {
     case HD_UNIT: return x >= 0.0 && x <= 1.0;
     case HD_NONNEG: return x >= 0.0;
     case HD_POS: return x > 0.0;
-    default: return 1; /* HD_COMPLIANCE: see the FMU driver for the diagonal */
+    default: return 1; /* HD_COMPLIANCE: the diagonal is checked by compliance_valid */
     }
 }
+
+/* element k of a 6x6 compliance (column-major) with value x: finite, and >= 0 on the diagonal */
+static int compliance_valid(int k, double x) { return isfinite(x) && (k % 6 != k / 6 || x >= 0.0); }
 
 /* an in-range value of a parameter whose spec value is d */
 static double valid_value(double d, int check) {

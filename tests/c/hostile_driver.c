@@ -50,15 +50,18 @@ static int params_valid(const HD_PARAMS *p) {
     for (i = 0; i < N_PARAM_FIELDS; ++i) {
         const double *x = member((void *)p, &HD_PARAM_FIELDS[i]);
         for (j = 0; j < HD_PARAM_FIELDS[i].size; ++j) {
-            if (!value_valid(x[j], HD_PARAM_FIELDS[i].check)) return 0;
+            int check = HD_PARAM_FIELDS[i].check;
+            if (check == HD_COMPLIANCE ? !compliance_valid(j, x[j]) : !value_valid(x[j], check)) {
+                return 0;
+            }
         }
     }
     return 1;
 }
 
 /* random in-range parameters around the spec's (30 %: the spec's own); a 6x6 compliance kept,
- * diagonal (SPD) or arbitrary (not symmetric, indefinite: in range for the capsule); in 15 %
- * one element extreme (denormal, 1e300, DBL_MAX, ...) */
+ * diagonal (SPD) or arbitrary (not symmetric, indefinite: in range for the capsule if its
+ * diagonal is >= 0); in 15 % one element extreme (denormal, 1e300, DBL_MAX, ...) */
 static void random_params(HD_PARAMS *p) {
     int i, j;
     *p = HD_DEFAULT_PARAMS();
@@ -66,7 +69,7 @@ static void random_params(HD_PARAMS *p) {
     for (i = 0; i < N_PARAM_FIELDS; ++i) {
         const hd_field *f = &HD_PARAM_FIELDS[i];
         double *x = member(p, f);
-        if (f->check == HD_FINITE && f->size == 36) {
+        if (f->check == HD_COMPLIANCE) {
             int kind = hd_int(10);
             if (kind < 5) continue; /* the spec's */
             for (j = 0; j < 36; ++j) x[j] = 0.0;
@@ -81,7 +84,8 @@ static void random_params(HD_PARAMS *p) {
     }
     if (hd_chance(0.15)) {
         const hd_field *f = &HD_PARAM_FIELDS[hd_int(N_PARAM_FIELDS)];
-        member(p, f)[hd_int(f->size)] = extreme_value(f->check);
+        member(p, f)[hd_int(f->size)] =
+            extreme_value(f->check == HD_COMPLIANCE ? HD_NONNEG : f->check);
         ++extreme_params;
     }
 }
@@ -93,7 +97,8 @@ static void mutate_params(HD_PARAMS *p) {
         const hd_field *f = &HD_PARAM_FIELDS[hd_int(N_PARAM_FIELDS)];
         double *x = member(p, f);
         int j = hd_int(f->size);
-        x[j] = hd_chance(0.8) ? invalid_value(f->check) : hd_hostile();
+        x[j] = hd_chance(0.8) ? invalid_value(f->check == HD_COMPLIANCE ? HD_NONNEG : f->check)
+                              : hd_hostile();
     }
 }
 

@@ -134,7 +134,7 @@ static int element_valid(unsigned vr, double x) {
     const hf_block *f = &HF_BLOCKS[vr_block[vr]];
     int k = vr_index[vr];
     if (f->check == HD_COMPLIANCE) {
-        return isfinite(x) && (k % f->rows != k / f->rows || x >= 0.0);
+        return compliance_valid(k, x);
     }
     return value_valid(x, f->check);
 }

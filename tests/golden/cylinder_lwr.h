@@ -123,7 +123,8 @@ cylinder_lwr_params cylinder_lwr_default_params(void);
 int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]);
 
 /* Replaces the parameters; refused (CYLINDER_LWR_INVALID_PARAMS) if any is non-finite or out of
- * range: w in [0, 1], kp >= 0, damping >= 0, weights, stiffnesses and period > 0 */
+ * range: w in [0, 1], kp >= 0, damping >= 0, weights, stiffnesses and period > 0, the diagonal
+ * of an object's compliance >= 0 (its symmetry and definiteness are not checked here). */
 int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_params *params);
 
 /* Overwrites the state (q_cmd and the closure's warm start chi_f); refused if non-finite. */

@@ -112,7 +112,7 @@ int cylinder_lwr_check_params(const cylinder_lwr_params *p) {
         ok = ok && p->period > 0 && p->period - p->period == 0;
     }
     for (i = 0; i < 36; ++i) {
-        ok = ok && p->compliance_cylinder[i] - p->compliance_cylinder[i] == 0;
+        ok = ok && p->compliance_cylinder[i] - p->compliance_cylinder[i] == 0 && (i % 6 != i / 6 || p->compliance_cylinder[i] >= 0); /* diagonal >= 0 */
     }
     (void)i;
     return ok ? CYLINDER_LWR_OK : CYLINDER_LWR_INVALID_PARAMS;

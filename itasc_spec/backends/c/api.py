@@ -38,6 +38,17 @@ PARAM_RANGE = {
     "damping": "nonneg",
     "period": "pos",
 }
+
+
+def param_range(signal: str) -> str:
+    """The range ``set_params`` demands of a parameter: unit, nonneg, pos, finite, or for an
+    object's 6×6 compliance ``compliance`` (finite, diagonal >= 0; symmetry and positive
+    semi-definiteness are the spec loader's to check, once)."""
+    if signal.startswith("compliance_"):
+        return "compliance"
+    return PARAM_RANGE.get(signal, "finite")
+
+
 _DIMS: dict[str, tuple[str, ...]] = {  # signal → its array size in the header's macros
     **dict.fromkeys(
         ("q", "q_cmd", "tau_ext", "joint_stiffness", "joint_weights", "qdot_d", "q_cmd_next"),
@@ -68,7 +79,7 @@ class Field:
     size_expr: str  # the array size as written in the header, e.g. "CYL_NY * CYL_NY"
     scalar: bool  # declared as a plain double
     comment: str
-    check: str = "finite"  # for parameters: finite, unit, nonneg, pos
+    check: str = "finite"  # for parameters: finite, unit, nonneg, pos, compliance
 
     @property
     def ref(self) -> str:
@@ -215,7 +226,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
             expr,
             scalar,
             ascii_text(comment),
-            PARAM_RANGE.get(signal, "finite"),
+            param_range(signal),
         )
 
     inputs, params, outputs = [], [], []

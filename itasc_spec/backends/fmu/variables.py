@@ -91,7 +91,7 @@ class Block:
     rows: int
     cols: int
     scalar: bool  # named without an index
-    check: str  # for parameters: the capsule's range (unit, nonneg, pos, finite) or compliance
+    check: str  # for parameters: the capsule's range (unit, nonneg, pos, finite, compliance)
 
     @property
     def size(self) -> int:
@@ -275,11 +275,8 @@ def describe_variables(
         nonlocal vr
         rows, cols = _shape(f, shapes)  # type: ignore[arg-type]
         name = FMU_NAMES.get(f.signal, f.name)
-        check = f.check
-        if f.signal.startswith("compliance_"):
-            check = "compliance"
         block = Block(
-            name, f.signal, member, causality, variability, vr, rows, cols, f.scalar, check
+            name, f.signal, member, causality, variability, vr, rows, cols, f.scalar, f.check
         )
         blocks.append(block)
         label = layout.labels(f.signal)
