@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -51,7 +52,14 @@ def manifest(model: Model) -> dict[str, Any]:
             for t in spec.tasks
         ],
         "joints": [
-            {"name": j.name, "kind": j.kind, "lower": j.lower, "upper": j.upper, "effort": j.effort}
+            {
+                "name": j.name,
+                "kind": j.kind,
+                "lower": _limit(j.lower),
+                "upper": _limit(j.upper),
+                "effort": _limit(j.effort),  # [N·m|N]
+                "velocity": _limit(j.velocity),  # [rad/s|m/s]
+            }
             for j in spec.robot.joints
         ],
         "robot": {"urdf": spec.robot.urdf_name, "tip": spec.robot.tip},
@@ -63,3 +71,8 @@ def manifest(model: Model) -> dict[str, Any]:
 
 def _signal(s: Any) -> dict[str, Any]:
     return {"name": s.name, "shape": list(s.shape), "unit": s.unit, "description": s.description}
+
+
+def _limit(value: float) -> float | None:
+    """A joint limit for JSON: null when there is none (±inf is not JSON)."""
+    return float(value) if math.isfinite(value) else None

@@ -294,6 +294,50 @@ def test_set_params_validates_and_applies(built: Built) -> None:
         assert rel_error(out[name], value) <= 1e-12, name
 
 
+# --- the joint velocity limits: a warning bit on taken steps --------------------------------------
+
+
+def _qdot_max(lib: CLibrary) -> np.ndarray:
+    """The limits as the manifest states them (null: none)."""
+    return np.array(
+        [np.inf if j["velocity"] is None else j["velocity"] for j in lib.manifest["joints"]]
+    )
+
+
+def test_velocity_limit_flags_a_taken_step(built: Built) -> None:
+    model, lib = built.model, built.lib
+    limits = _qdot_max(lib)
+    assert np.all(np.isfinite(limits)) and np.all(limits > 1.0)  # the LWR's datasheet values
+    c = lib.controller()
+    q0 = np.array(model.spec.robot.nominal_q)
+    y0 = c.step(q0)["y"].ravel()
+    for jump, flagged in ((1e-3, False), (1.0, True)):
+        c = lib.controller()
+        out = c.step(q0, y_d=y0 + jump)
+        status = Status(int(out["status"]))
+        assert (Status.VELOCITY_LIMIT in status) == flagged, status
+        assert bool(np.any(np.abs(out["qdot_d"].ravel()) > limits)) == flagged
+        assert not status & HOLDS  # a warning: the step is taken, qdot_d is not limited
+        np.testing.assert_array_equal(c.q_cmd, out["q_cmd_next"].ravel())
+
+
+def test_velocity_limits_from_the_spec_override_the_urdf(tmp_path: Path) -> None:
+    text = CYLINDER_SPEC.read_text(encoding="utf-8")
+    anchor = "  joint_stiffness:"
+    assert text.count(anchor) == 1
+    spec = tmp_path / "slow.yaml"
+    spec.write_text(text.replace(anchor, "  velocity_limits: 1e-4\n" + anchor), encoding="utf-8")
+    model = itasc_spec.load(spec)
+    assert [j.velocity for j in model.spec.robot.joints] == [1e-4] * model.n
+    emit_and_build(model, tmp_path / "slow")
+    lib = load(tmp_path / "slow")
+    np.testing.assert_array_equal(_qdot_max(lib), np.full(model.n, 1e-4))
+    c = lib.controller()
+    q0 = np.array(model.spec.robot.nominal_q)
+    y0 = c.step(q0)["y"].ravel()
+    assert Status(int(c.step(q0, y_d=y0 + 1e-3)["status"])) == Status.VELOCITY_LIMIT
+
+
 # --- status at a VKC singularity: r = 0 for the cylinder ----------------------------------------
 
 

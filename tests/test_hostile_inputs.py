@@ -62,13 +62,14 @@ VALGRIND_STEPS = 10_000  # per spec, under valgrind (≈ 50x slower than native)
 SEEDS = {"cylinder": 1, "two_task": 2, "axis": 3}
 STEP_KINDS = (
     "ok",  # taken, no status bit
-    "warned",  # taken with SINGULAR_JF / SINGULAR_A only
+    "warned",  # taken with SINGULAR_JF / SINGULAR_A / VELOCITY_LIMIT only
     "held",
     "nonfinite_input",
     "closure_not_converged",
     "singular_jf",
     "singular_a",
     "nonfinite_result",
+    "velocity_limit",
 )
 OTHER_KINDS = (
     "set_params_ok",
@@ -164,6 +165,13 @@ def _c_array(values: np.ndarray) -> str:
     return ", ".join(repr(float(v)) for v in np.asarray(values, dtype=float).ravel())
 
 
+def qdot_max_line(manifest: dict) -> str:
+    """HD_QDOT_MAX: the joints' velocity limits from the manifest (HUGE_VAL where none)."""
+    limits = [j["velocity"] for j in manifest["joints"]]
+    values = ", ".join("HUGE_VAL" if v is None else repr(float(v)) for v in limits)
+    return f"static const double HD_QDOT_MAX[] = {{{values}}};"
+
+
 def layout_header(capsule: Capsule, manifest: dict) -> str:
     """hostile_layout.h: the HD_* names of one generated controller for the drivers."""
     c = manifest["c"]
@@ -203,6 +211,7 @@ def layout_header(capsule: Capsule, manifest: dict) -> str:
     table("HD_INPUT_FIELDS", "inputs", c["inputs"], False)
     table("HD_OUTPUT_FIELDS", "outputs", c["outputs"], False)
     lines.append(f"static const double HD_WARM_START[] = {{{_c_array(manifest['warm_start'])}}};")
+    lines.append(qdot_max_line(manifest))
     lines += special_table(capsule)
     return "\n".join(lines) + "\n"
 
@@ -378,6 +387,7 @@ def fmu_layout_header(fmu: Fmu, manifest: dict) -> str:
     lines.append("};")
     lines += [f"#define HF_B_{b['name'].upper()} {i}" for i, b in enumerate(blocks)]
     lines += special_table(fmu.capsule)
+    lines.append(qdot_max_line(manifest))
     return "\n".join(lines) + "\n"
 
 

@@ -32,6 +32,7 @@ class ChainJoint:
     effort: float
     parent: str
     child: str
+    velocity: float = np.inf  # [rad/s|m/s] <limit velocity>; inf when not given (or <= 0)
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,9 @@ def read_urdf(path: Path) -> UrdfRobot:
         lower = -np.inf if lim is None or lim.lower is None or j.type == "continuous" else lim.lower
         upper = np.inf if lim is None or lim.upper is None or j.type == "continuous" else lim.upper
         effort = np.inf if lim is None or lim.effort is None else lim.effort
+        # velocity="0" is a common placeholder in URDFs: read as "no limit given"
+        velocity = np.inf if lim is None or lim.velocity is None else lim.velocity
+        velocity = velocity if velocity > 0 else np.inf
         joints[j.name] = ChainJoint(
             j.name,
             kind,
@@ -96,6 +100,7 @@ def read_urdf(path: Path) -> UrdfRobot:
             float(effort),
             j.parent,
             j.child,
+            float(velocity),
         )
         line_of[j.name] = j.line
         if j.child in parent_joint:

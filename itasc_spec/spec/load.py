@@ -6,6 +6,7 @@ import hashlib
 import math
 import re
 from collections.abc import Mapping as AbcMapping
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -121,7 +122,11 @@ def _pose(node: Node, key: str) -> Pose:
 
 
 def _robot(node: Node, spec_dir: Path) -> RobotSpec:
-    m = Mapping(node, "robot", ("urdf", "tip", "tool", "base", "joint_stiffness", "nominal_q"))
+    m = Mapping(
+        node,
+        "robot",
+        ("urdf", "tip", "tool", "base", "joint_stiffness", "nominal_q", "velocity_limits"),
+    )
     urdf_valid = f"a built-in robot ({', '.join(BUILTIN_ROBOTS)}) or a path to a URDF file"
     urdf_node = m.require("urdf", urdf_valid)
     urdf_name = as_str(urdf_node, "robot.urdf", urdf_valid)
@@ -151,7 +156,14 @@ def _robot(node: Node, spec_dir: Path) -> RobotSpec:
     if not movable:
         raise SpecError(tip_node.loc, "robot.tip", f"no movable joint between the root and '{tip}'")
     n = len(movable)
-    joints = tuple(JointInfo(j.name, j.kind, j.lower, j.upper, j.effort) for j in movable)
+    joints = tuple(
+        JointInfo(j.name, j.kind, j.lower, j.upper, j.effort, j.velocity) for j in movable
+    )
+    if m.has("velocity_limits"):
+        vel_node = m.get("velocity_limits")
+        assert vel_node is not None
+        limits = as_broadcast(vel_node, "robot.velocity_limits", n, True, "[rad/s or m/s]")
+        joints = tuple(replace(j, velocity=v) for j, v in zip(joints, limits, strict=True))
     tool_node, base_node = m.get("tool"), m.get("base")
     tool = None if tool_node is None else _pose(tool_node, "robot.tool")
     base = Pose() if base_node is None else _pose(base_node, "robot.base")

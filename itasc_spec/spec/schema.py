@@ -60,6 +60,7 @@ class JointInfo:
     lower: float
     upper: float
     effort: float
+    velocity: float = float("inf")  # [rad/s|m/s] the URDF's or robot.velocity_limits; inf: none
 
 
 @dataclass(frozen=True)

@@ -103,6 +103,15 @@ static int value_valid(double x, int check) {
     }
 }
 
+/* 1 if some |v[i]| is above max[i] (the VELOCITY_LIMIT rule; max may be HUGE_VAL) */
+static int hd_exceeds(const double *v, const double *max, int n) {
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (fabs(v[i]) > max[i]) return 1;
+    }
+    return 0;
+}
+
 /* element k of a 6x6 compliance (column-major) with value x: finite, and >= 0 on the diagonal */
 static int compliance_valid(int k, double x) { return isfinite(x) && (k % 6 != k / 6 || x >= 0.0); }
 

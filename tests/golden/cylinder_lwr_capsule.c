@@ -334,8 +334,12 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
     if (status & CYLINDER_LWR_HOLDS) {
         cylinder_lwr_hold(c, out);
     } else {
+        const double qdot_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_MAX;
         for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
             c->q_cmd[i] = out->q_cmd[i];
+            if (fabs(out->qdot_d[i]) > qdot_max[i]) {
+                status |= CYLINDER_LWR_VELOCITY_LIMIT;
+            }
         }
         for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
             c->chi_f[i] = out->chi_f[i];

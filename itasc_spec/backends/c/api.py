@@ -111,6 +111,7 @@ class CApi:
     rows: tuple[Row, ...]
     defaults: dict[str, tuple[str, ...]]  # parameter → C literals (column-major)
     warm_start: tuple[str, ...]
+    qdot_max: tuple[str, ...]  # C literals per joint [rad/s|m/s], HUGE_VAL: no limit
     status: tuple[tuple[str, int, str], ...]  # macro suffix, value, meaning
     holds: int  # the status bits that hold a step
     tolerances: dict[str, str]
@@ -264,6 +265,10 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         value = np.asarray(data["defaults"][p.signal], dtype=float).reshape(shapes[p.signal])
         defaults[p.name] = tuple(c_double(v) for v in value.ravel(order="F"))
     warm = tuple(c_double(v) for v in data["warm_start"])
+    # the joints' velocity limits; HUGE_VAL (math.h's +inf) for a joint without one
+    qdot_max = tuple(
+        "HUGE_VAL" if j["velocity"] is None else c_double(j["velocity"]) for j in data["joints"]
+    )
     if len(warm) != nchi:
         raise ValueError(f"warm_start has {len(warm)} values, expected {nchi}")
 
@@ -287,6 +292,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         Status.SINGULAR_A: "A is near rank-deficient (Hadamard ratio < NAME_A_RATIO_TOL)",
         Status.NONFINITE_RESULT: "the step gave NaN/Inf (held)",
         Status.INVALID_PARAMS: "parameters refused: non-finite or out of range",
+        Status.VELOCITY_LIMIT: "a |qdot_d| above its joint's NAME_QDOT_MAX (the step is taken)",
     }
     status = tuple(
         (s.name or "", int(s.value), meanings[s].replace("NAME", up))
@@ -314,6 +320,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         rows=tuple(rows),
         defaults=defaults,
         warm_start=warm,
+        qdot_max=qdot_max,
         status=status,
         holds=int(HOLDS),
         tolerances=tolerances,
