@@ -85,6 +85,15 @@ def test_urdf_loads_in_pinocchio(pin_model: pin.Model) -> None:
     np.testing.assert_allclose(pin_model.velocityLimit, QDOT_LIMIT, rtol=0, atol=1e-15)
 
 
+def test_spec_joints_carry_the_datasheet_velocity_limits() -> None:
+    """What the generated controllers flag (VELOCITY_LIMIT) is the datasheet's 110…184 deg/s."""
+    import itasc_spec
+    from tests.conftest import CYLINDER_SPEC
+
+    joints = itasc_spec.load(CYLINDER_SPEC).spec.robot.joints
+    np.testing.assert_allclose([j.velocity for j in joints], QDOT_LIMIT, rtol=0, atol=1e-15)
+
+
 def test_urdf_loads_in_yourdfpy() -> None:
     logging.getLogger("yourdfpy").setLevel(logging.ERROR)
     urdf = yourdfpy.URDF.load(str(URDF))
