@@ -303,4 +303,14 @@ def figures(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
                 None,
             )
         ]
-    return METRICS[sc.number](log, model, sc)
+    return [*METRICS[sc.number](log, model, sc), joint_rate_figure(log, model)]
+
+
+def joint_rate_figure(log: RunLog, model: Model) -> Figure:
+    """The fastest joint command of the run as a fraction of its joint's velocity limit (the
+    URDF's or the spec's): below 1, no step of the generated C/FMU has VELOCITY_LIMIT."""
+    limits = np.array([j.velocity for j in model.spec.robot.joints])
+    rates = np.abs(np.diff(log.q_cmd, axis=0)) / np.diff(log.t)[:, None]
+    peak = 100.0 * float(np.max(rates / limits)) if len(rates) else 0.0
+    name = "peak joint command rate, of its joint's velocity limit"
+    return Figure(name, peak, None, "%", "< 100 % (no VELOCITY_LIMIT)", peak < 100.0)

@@ -456,3 +456,21 @@ def test_contact_force_and_torque_from_mujoco_are_the_sum_over_contacts() -> Non
         g1, g2 = d.contact.geom[i]
         total += (plant._geom_on_arm[g2] - plant._geom_on_arm[g1]) * on_geom2
     np.testing.assert_allclose(plant.contact_force_world(), total, rtol=0, atol=1e-9)
+
+
+def test_joint_rate_figure_is_the_peak_rate_over_the_limit() -> None:
+    """A ramp of joint 2 at 60 % of its limit and a step of joint 5 at 130 % in one period."""
+    from types import SimpleNamespace
+
+    from runtime.metrics import joint_rate_figure
+
+    model = itasc_spec.load(CYLINDER_SPEC)
+    limits = np.array([j.velocity for j in model.spec.robot.joints])
+    t = np.arange(0.0, 0.1, 1e-3)
+    q_cmd = np.zeros((len(t), model.n))
+    q_cmd[:, 2] = 0.6 * limits[2] * t
+    ok = joint_rate_figure(SimpleNamespace(t=t, q_cmd=q_cmd), model)  # type: ignore[arg-type]
+    assert ok.passed and abs(ok.measured - 60.0) < 1e-6
+    q_cmd[50:, 5] += 1.3 * limits[5] * 1e-3
+    fast = joint_rate_figure(SimpleNamespace(t=t, q_cmd=q_cmd), model)  # type: ignore[arg-type]
+    assert fast.passed is False and abs(fast.measured - 130.0) < 1e-6
