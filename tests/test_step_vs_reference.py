@@ -55,3 +55,27 @@ def test_weight_zero_is_eq9_and_weight_one_is_eq22(spec_path) -> None:  # type: 
             kp * (c_y @ (inputs["tau_y_d"] - force["tau_y"].ravel())) + c_y @ inputs["tau_y_d_dot"]
         )
         np.testing.assert_allclose(force["ydot_d"].ravel(), eq22, rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("spec_path", [CYLINDER_SPEC, TWO_TASK_SPEC], ids=["cylinder", "two_task"])
+def test_output_compliance_is_exactly_symmetric(spec_path) -> None:  # type: ignore[no-untyped-def]
+    model = itasc_spec.load(spec_path)
+    problem, rng = ref_problem(model), np.random.default_rng(11)
+    for _ in range(20):
+        c_y = evaluate(model, random_state(model, problem, rng))["C_y"]
+        np.testing.assert_array_equal(c_y, c_y.T)
+
+
+def test_a_run_time_compliance_acts_through_its_symmetric_part() -> None:
+    """The spec demands a symmetric compliance; one set at run time that is not acts as
+    (𝔆 + 𝔆ᵀ)/2 (its antisymmetric part does no work), and a symmetric one as itself."""
+    model = itasc_spec.load(CYLINDER_SPEC)
+    problem, rng = ref_problem(model), np.random.default_rng(12)
+    inputs = random_state(model, problem, rng)
+    key = "compliance_cylinder"
+    skew = rng.normal(size=(6, 6)) * 1e-4
+    skew -= skew.T
+    plain = evaluate(model, inputs)
+    tilted = evaluate(model, {**inputs, key: inputs[key] + skew})
+    for name in OUTPUTS:
+        np.testing.assert_allclose(tilted[name], plain[name], rtol=1e-12, atol=1e-15)

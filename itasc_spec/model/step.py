@@ -11,12 +11,7 @@ import numpy as np
 from itasc_spec.errors import Location, SpecError
 from itasc_spec.model import se3
 from itasc_spec.model.closure import close_loop
-from itasc_spec.model.compliance import (
-    environment_compliance_at_o2,
-    feature_compliance,
-    joint_compliance,
-    output_compliance,
-)
+from itasc_spec.model.compliance import feature_compliance, joint_compliance, output_compliance
 from itasc_spec.model.control import control_law, solve_joint_velocity
 from itasc_spec.model.forces import feature_forces, wrench_from_torques
 from itasc_spec.model.layout import (
@@ -113,10 +108,7 @@ class Model:
                 row += 1
             obj = self.spec.object(task.o1)
             if obj is not None and task_rows:
-                c_env = environment_compliance_at_o2(
-                    s[compliance_input(obj.name)], se3.inverse(t_rob)
-                )
-                c_f = feature_compliance(j_vkc, c_env)
+                c_f = feature_compliance(j_vkc, s[compliance_input(obj.name)], se3.inverse(t_rob))
                 env_blocks.append((task_rows, c_f[task_coord_idx, task_coord_idx]))
         a = ca.vertcat(*a_rows)
         c_y = output_compliance(a, joint_compliance(s["joint_stiffness"]))
