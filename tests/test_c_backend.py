@@ -436,6 +436,29 @@ def test_makefile_builds_as_the_backend_does(built: Built) -> None:
         assert " ".join([tool, *cmd[1:]]) in dry, (cmd, dry)
 
 
+def test_one_piece_build_matches_the_pieces(built_all: dict[str, Built], tmp_path: Path) -> None:
+    """piece_size=0: one kernel function, no part macros, a one-object Makefile; the same
+    numbers as the 5-piece library at the same states."""
+    pieces = built_all["cylinder"]
+    model = pieces.model
+    folder = tmp_path / "one"
+    _, result = emit_and_build(model, folder, CConfig(piece_size=0))
+    assert result is not None and len(result.commands) == 3  # compile, link, archive
+    source = (folder / "cylinder_lwr.c").read_text(encoding="ascii")
+    assert "CYLINDER_LWR_PART" not in source
+    assert "#define CYLINDER_LWR_NPARTS 1" in (folder / "cylinder_lwr.h").read_text("ascii")
+    make = shutil.which("make")
+    if make is not None:
+        dry = subprocess.run([make, "-n", "-B", "all"], cwd=folder, capture_output=True,
+                             text=True, check=True).stdout  # fmt: skip
+        assert " ".join(result.commands[0]) in dry
+    one = load(folder)
+    for inputs in states("cylinder")[:50]:
+        a, b = one(**inputs), pieces.lib(**inputs)
+        for name, value in a.items():
+            assert rel_error(value, np.asarray(b[name])) <= 1e-12, name
+
+
 def test_benchmark_runs(built_all: dict[str, Built], tmp_path: Path) -> None:
     """A smoke run of benchmarks/step_latency.py (speed is measured there, not here)."""
     from benchmarks.step_latency import format_report, run
