@@ -80,6 +80,29 @@ def test_clean_cylinder_has_no_errors_or_warnings() -> None:
     assert report.c_y is not None and np.all(np.linalg.eigvalsh(report.c_y) > 0)
 
 
+def test_joints_without_a_velocity_limit_are_an_info(tmp_path: Path) -> None:
+    """A URDF without <limit velocity> on joints 2 and 4: `check` says those joints are never
+    flagged, and robot.velocity_limits silences it."""
+    import re
+
+    from itasc_spec.robots import BUILTIN_ROBOTS
+
+    urdf = BUILTIN_ROBOTS["lwr"].read_text(encoding="utf-8")
+    for joint in ("lwr_joint_2", "lwr_joint_4"):
+        start = urdf.index(f'<joint name="{joint}"')
+        end = urdf.index("</joint>", start)
+        body = re.sub(r'\s*velocity="[^"]*"', "", urdf[start:end])
+        urdf = urdf[:start] + body + urdf[end:]
+    (tmp_path / "lwr_no_vel.urdf").write_text(urdf, encoding="utf-8")
+    text = _mutate(GOOD, ("urdf: lwr", "urdf: lwr_no_vel.urdf"))
+    report = _check(_write(tmp_path, "no_vel", text))
+    (finding,) = [f for f in report.findings if f.code == "no-velocity-limit"]
+    assert finding.severity == "info" and finding.subjects == ("lwr_joint_2", "lwr_joint_4")
+    assert finding.key == "robot.velocity_limits" and "VELOCITY_LIMIT" in finding.message
+    limited = _mutate(text, ("  joint_stiffness:", "  velocity_limits: 2.0\n  joint_stiffness:"))
+    assert "no-velocity-limit" not in _codes(_check(_write(tmp_path, "limited", limited)))
+
+
 def test_stiffness_and_damping_estimates_are_eqs_27_28() -> None:
     model = itasc_spec.load(CYLINDER_SPEC, {"h": "force"})
     report = check_model(model)

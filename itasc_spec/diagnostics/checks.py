@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 import casadi as ca
@@ -514,12 +515,34 @@ def parse_q(model: Model, values: Sequence[float] | None) -> np.ndarray | None:
     return np.array(values, dtype=float)
 
 
+def _check_limits(model: Model) -> list[Finding]:
+    """Joints without a velocity limit: the C/FMU step never flags them (VELOCITY_LIMIT)."""
+    robot = model.spec.robot
+    free = [j.name for j in robot.joints if not np.isfinite(j.velocity)]
+    if not free:
+        return []
+    return [
+        Finding(
+            "info",
+            "no-velocity-limit",
+            "robot.velocity_limits",
+            f"{_names(free)} {'has' if len(free) == 1 else 'have'} no velocity limit in "
+            f"{Path(robot.urdf).name}: the generated controllers never flag "
+            f"{'its' if len(free) == 1 else 'their'} q̇_d (status bit VELOCITY_LIMIT)",
+            _at(model.spec, robot.loc),
+            f"robot.velocity_limits: one number or {model.n} [rad/s or m/s]",
+            tuple(free),
+        )
+    ]
+
+
 def check_model(model: Model, q: np.ndarray | None = None) -> Report:
     """Run every check at ``q`` (default robot.nominal_q)."""
     spec = model.spec
     q = np.array(spec.robot.nominal_q if q is None else q, dtype=float)
     report = Report(spec, q)
     findings = report.findings
+    findings.extend(_check_limits(model))
     functions = [_task_function(model, t) for t in spec.tasks]
     # the loop closed as the controller closes it (its Newton steps from the warm start); if
     # that fails, by robust minimum-norm steps, to tell a bad warm start from a singular J_f
