@@ -108,6 +108,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return int(bench.run_from_args(args, _modes(args.mode)))
 
 
+def _piece_size(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got '{text}'")
+    return value
+
+
 def _spec_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="path to the YAML task spec")
     p.add_argument(
@@ -130,6 +140,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default generated/NAME)")
     p.add_argument("--no-build", action="store_true", help="emit sources only (c, fmu)")
     p.add_argument("--strict", action="store_true", help="fail on well-posedness warnings too")
+    p.add_argument(
+        "--piece-size",
+        type=_piece_size,
+        metavar="N",
+        help="c, fmu: cut the kernel into pieces of about N instructions that compile in "
+        "parallel (default 1000; 0: one function)",
+    )
     p.set_defaults(func=cmd_compile)
     p = sub.add_parser(
         "check",

@@ -75,3 +75,21 @@ def test_manifest_is_deterministic(tmp_path: Path) -> None:
     a = json.loads((tmp_path / "a" / "manifest.json").read_text())
     b = json.loads((tmp_path / "b" / "manifest.json").read_text())
     assert a == b
+
+
+def test_compile_piece_size_option(tmp_path: Path) -> None:
+    """--piece-size 0: the C as one kernel function (also for the FMU); a bad N: exit 2."""
+    spec = str(CYLINDER_SPEC)
+    for target, out in (("c", tmp_path / "c"), ("fmu", tmp_path / "fmu")):
+        args = ("compile", spec, "--target", target, "--out", str(out), "--no-build")
+        done = run_cli(*args, "--piece-size", "0")
+        assert done.returncode == 0, done.stderr
+        manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
+        assert manifest["c"]["kernel_parts"] == 1
+    done = run_cli("compile", spec, "--target", "c", "--out", str(tmp_path / "x"), "--no-build")
+    assert done.returncode == 0, done.stderr
+    parts = json.loads((tmp_path / "x" / "manifest.json").read_text("utf-8"))["c"]["kernel_parts"]
+    assert parts == 5
+    bad = run_cli("compile", spec, "--target", "c", "--piece-size", "-3")
+    assert bad.returncode == 2 and "--piece-size: expected an integer >= 0" in bad.stderr
+    assert "Traceback" not in bad.stderr
