@@ -82,8 +82,8 @@ def _cuts(code: list[_Instruction], count: int) -> list[int]:
     last: dict[int, int] = {}
     for k, ins in enumerate(code):
         for v in ins.reads:
-            if code[v].op not in _FREE:
-                last[v] = k
+            if code[v].op not in _FREE:  # outputs are written by the last piece
+                last[v] = n - 1 if ins.op == ca.OP_OUTPUT else k
     for v, k in last.items():
         change[v + 1] += 1
         change[k + 1 if k + 1 <= n else n] -= 1
