@@ -321,6 +321,24 @@ def test_velocity_limit_flags_a_taken_step(built: Built) -> None:
         np.testing.assert_array_equal(c.q_cmd, out["q_cmd_next"].ravel())
 
 
+def test_joint_limit_flags_a_command_outside_the_urdf_limits(built: Built) -> None:
+    model, lib = built.model, built.lib
+    lower = np.array([j["lower"] for j in lib.manifest["joints"]])
+    upper = np.array([j["upper"] for j in lib.manifest["joints"]])
+    np.testing.assert_array_equal(upper, -lower)  # the LWR's symmetric ranges
+    q0 = np.array(model.spec.robot.nominal_q)
+    for shift, flagged in ((0.0, False), (upper[3] + 0.1 - abs(q0[3]), True)):
+        q = q0.copy()
+        q[3] = -abs(q0[3]) - shift  # joint 4 bent beyond its -120 deg when flagged
+        c = lib.controller()
+        c.init(q)
+        out = c.step(q, y_d=c.step(q)["y"].ravel())
+        status = Status(int(out["status"]))
+        assert (Status.JOINT_LIMIT in status) == flagged, status
+        outside = (out["q_cmd_next"].ravel() < lower) | (out["q_cmd_next"].ravel() > upper)
+        assert bool(outside.any()) == flagged and not status & HOLDS
+
+
 def test_velocity_limits_from_the_spec_override_the_urdf(tmp_path: Path) -> None:
     text = CYLINDER_SPEC.read_text(encoding="utf-8")
     anchor = "  joint_stiffness:"

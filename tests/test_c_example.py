@@ -30,7 +30,7 @@ def test_fri_loop_example_runs_and_h_returns_as_eq_25_predicts(tmp_path: Path) -
                      include=[tmp_path / "c"])  # fmt: skip
     run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60, check=False)
     assert run.returncode == 0, run.stdout + run.stderr
-    counts = re.search(r"steps (\d+) taken (\d+) held (\d+) velocity_limited (\d+)", run.stdout)
+    counts = re.search(r"steps (\d+) taken (\d+) held (\d+) limited (\d+)", run.stdout)
     assert counts is not None, run.stdout
     assert [int(g) for g in counts.groups()] == [4000, 4000, 0, 0]
     dev = re.search(r"h yields ([\d.]+) mm under the push and is back to ([\d.e-]+) mm", run.stdout)

@@ -62,7 +62,7 @@ VALGRIND_STEPS = 10_000  # per spec, under valgrind (≈ 50x slower than native)
 SEEDS = {"cylinder": 1, "two_task": 2, "axis": 3}
 STEP_KINDS = (
     "ok",  # taken, no status bit
-    "warned",  # taken with SINGULAR_JF / SINGULAR_A / VELOCITY_LIMIT only
+    "warned",  # taken with warning bits only (SINGULAR_JF/_A, VELOCITY_LIMIT, JOINT_LIMIT)
     "held",
     "nonfinite_input",
     "closure_not_converged",
@@ -70,6 +70,7 @@ STEP_KINDS = (
     "singular_a",
     "nonfinite_result",
     "velocity_limit",
+    "joint_limit",
 )
 OTHER_KINDS = (
     "set_params_ok",
@@ -166,10 +167,21 @@ def _c_array(values: np.ndarray) -> str:
 
 
 def qdot_max_line(manifest: dict) -> str:
-    """HD_QDOT_MAX: the joints' velocity limits from the manifest (HUGE_VAL where none)."""
-    limits = [j["velocity"] for j in manifest["joints"]]
-    values = ", ".join("HUGE_VAL" if v is None else repr(float(v)) for v in limits)
-    return f"static const double HD_QDOT_MAX[] = {{{values}}};"
+    """HD_QDOT_MAX, HD_Q_MIN, HD_Q_MAX: the joints' velocity and position limits from the
+    manifest (±HUGE_VAL where there is none)."""
+
+    def array(name: str, key: str, none: str) -> str:
+        limits = [j[key] for j in manifest["joints"]]
+        values = ", ".join(none if v is None else repr(float(v)) for v in limits)
+        return f"static const double {name}[] = {{{values}}};"
+
+    return "\n".join(
+        [
+            array("HD_QDOT_MAX", "velocity", "HUGE_VAL"),
+            array("HD_Q_MIN", "lower", "-HUGE_VAL"),
+            array("HD_Q_MAX", "upper", "HUGE_VAL"),
+        ]
+    )
 
 
 def layout_header(capsule: Capsule, manifest: dict) -> str:

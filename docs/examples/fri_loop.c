@@ -30,7 +30,7 @@ int main(void) {
     cylinder_lwr_inputs in;
     cylinder_lwr_outputs out;
     double y0[CYLINDER_LWR_NY], sent[CYLINDER_LWR_NQ], max_dev = 0.0, end_dev = 0.0;
-    long k, held = 0, warned = 0, taken = 0;
+    long k, held = 0, limited = 0, taken = 0;
     int i, status, run = 1;
 
     status = cylinder_lwr_init(&ctrl, 0, q0); /* spec parameters; closes the loop at q0 */
@@ -60,8 +60,8 @@ int main(void) {
             held = 0;
             ++taken;
         }
-        if (status & CYLINDER_LWR_VELOCITY_LIMIT) {
-            ++warned; /* FRI would refuse a command this fast: a real loop stops here */
+        if (status & (CYLINDER_LWR_VELOCITY_LIMIT | CYLINDER_LWR_JOINT_LIMIT)) {
+            ++limited; /* too fast, or outside the joint range: FRI would refuse it, so stop */
             run = 0;
         }
         for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
@@ -73,7 +73,7 @@ int main(void) {
         }
         end_dev = fabs(out.y[CYLINDER_LWR_ROW_CYL_H] - y0[CYLINDER_LWR_ROW_CYL_H]);
     }
-    printf("steps %ld taken %ld held %ld velocity_limited %ld\n", k, taken, held, warned);
+    printf("steps %ld taken %ld held %ld limited %ld\n", k, taken, held, limited);
     printf("h yields %.3f mm under the push and is back to %.3g mm after it\n", 1e3 * max_dev,
            1e3 * end_dev);
     return run ? 0 : 1;

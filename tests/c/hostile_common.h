@@ -112,6 +112,15 @@ static int hd_exceeds(const double *v, const double *max, int n) {
     return 0;
 }
 
+/* 1 if some v[i] is outside [lo[i], hi[i]] (the JOINT_LIMIT rule; +-HUGE_VAL: none) */
+static int hd_outside(const double *v, const double *lo, const double *hi, int n) {
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (v[i] < lo[i] || v[i] > hi[i]) return 1;
+    }
+    return 0;
+}
+
 /* element k of a 6x6 compliance (column-major) with value x: finite, and >= 0 on the diagonal */
 static int compliance_valid(int k, double x) { return isfinite(x) && (k % 6 != k / 6 || x >= 0.0); }
 

@@ -105,10 +105,10 @@ static void mutate_params(HD_PARAMS *p) {
 /* ---- tallies ---------------------------------------------------------------------------------- */
 static const int STATUS_BITS[] = {HD_NONFINITE_INPUT, HD_CLOSURE_NOT_CONVERGED, HD_SINGULAR_JF,
                                   HD_SINGULAR_A, HD_NONFINITE_RESULT, HD_INVALID_PARAMS,
-                                  HD_VELOCITY_LIMIT};
+                                  HD_VELOCITY_LIMIT, HD_JOINT_LIMIT};
 static const char *const STATUS_NAMES[] = {"nonfinite_input", "closure_not_converged",
                                            "singular_jf", "singular_a", "nonfinite_result",
-                                           "invalid_params", "velocity_limit"};
+                                           "invalid_params", "velocity_limit", "joint_limit"};
 #define N_BITS ((int)(sizeof STATUS_BITS / sizeof STATUS_BITS[0]))
 
 static long steps = 0, steps_ok = 0, steps_held = 0, steps_warned = 0, bit_count[N_BITS];
@@ -282,7 +282,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     ++steps;
     tally(bit_count, status);
     HD_CHECK(status == out->status, "returned status != out->status", status);
-    HD_CHECK(status >= 0 && (status & ~(2 * HD_NONFINITE_RESULT - 1) & ~HD_VELOCITY_LIMIT) == 0,
+    HD_CHECK(status >= 0 && (status & ~(2 * HD_NONFINITE_RESULT - 1) & ~HD_VELOCITY_LIMIT &
+                             ~HD_JOINT_LIMIT) == 0,
              "unknown status bits", status);
     HD_CHECK(!(status & HD_INVALID_PARAMS), "step set INVALID_PARAMS", status);
     HD_CHECK(same(&before, &after) || !(status & HD_HOLDS), "held step changed the state", status);
@@ -296,7 +297,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     }
     if (status & HD_HOLDS) {
         ++steps_held;
-        HD_CHECK(!(status & HD_VELOCITY_LIMIT), "held step with VELOCITY_LIMIT", status);
+        HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT)), "held step with a limit bit",
+                 status);
         HD_CHECK(memcmp(out->q_cmd, before.q_cmd, sizeof out->q_cmd) == 0,
                  "held step: q_cmd is not the previous command", status);
         HD_CHECK(hd_all_zero(out->qdot_d, HD_NQ), "held step: qdot_d not zero", status);
@@ -319,6 +321,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
                  "taken step: state chi_f != out chi_f", status);
         HD_CHECK(!(status & HD_VELOCITY_LIMIT) == !hd_exceeds(out->qdot_d, HD_QDOT_MAX, HD_NQ),
                  "taken step: VELOCITY_LIMIT is not exactly |qdot_d| > QDOT_MAX", status);
+        HD_CHECK(!(status & HD_JOINT_LIMIT) == !hd_outside(out->q_cmd, HD_Q_MIN, HD_Q_MAX, HD_NQ),
+                 "taken step: JOINT_LIMIT is not exactly q_cmd outside Q_MIN..Q_MAX", status);
         for (i = 0; i < HD_NQ; ++i) {
             if (fabs(out->qdot_d[i]) > 1e3) {
                 ++taken_fast; /* |qdot_d| > 1e3 rad/s taken: finite, so flagged, not held */

@@ -142,10 +142,10 @@ static int element_valid(unsigned vr, double x) {
 /* ---- tallies ----------------------------------------------------------------------------------- */
 static const int STATUS_BITS[] = {HD_NONFINITE_INPUT, HD_CLOSURE_NOT_CONVERGED, HD_SINGULAR_JF,
                                   HD_SINGULAR_A, HD_NONFINITE_RESULT, HD_INVALID_PARAMS,
-                                  HD_VELOCITY_LIMIT};
+                                  HD_VELOCITY_LIMIT, HD_JOINT_LIMIT};
 static const char *const STATUS_NAMES[] = {"nonfinite_input", "closure_not_converged",
                                            "singular_jf", "singular_a", "nonfinite_result",
-                                           "invalid_params", "velocity_limit"};
+                                           "invalid_params", "velocity_limit", "joint_limit"};
 #define N_BITS ((int)(sizeof STATUS_BITS / sizeof STATUS_BITS[0]))
 static long steps = 0, steps_ok = 0, steps_held = 0, steps_warned = 0, bit_count[N_BITS];
 static long multi_steps = 0, episodes = 0, instantiations = 0, resets = 0, terminations = 0;
@@ -346,7 +346,8 @@ static int checked_do_step(double t, double period, int n, const double *inputs)
     ++steps;
     multi_steps += n > 1;
     for (b = 0; b < N_BITS; ++b) bit_count[b] += (status & STATUS_BITS[b]) != 0;
-    HD_CHECK(status >= 0 && (status & ~(2 * HD_NONFINITE_RESULT - 1) & ~HD_VELOCITY_LIMIT) == 0,
+    HD_CHECK(status >= 0 && (status & ~(2 * HD_NONFINITE_RESULT - 1) & ~HD_VELOCITY_LIMIT &
+                             ~HD_JOINT_LIMIT) == 0,
              "unknown status bits", status);
     HD_CHECK(!(status & HD_INVALID_PARAMS), "step set INVALID_PARAMS", status);
     HD_CHECK(nonfinite_in ? status == HD_NONFINITE_INPUT : !(status & HD_NONFINITE_INPUT),
@@ -363,6 +364,9 @@ static int checked_do_step(double t, double period, int n, const double *inputs)
             HD_CHECK(!(status & HD_VELOCITY_LIMIT) ==
                          !hd_exceeds(block_of(vals, HF_B_QDOT_D), HD_QDOT_MAX, HD_NQ),
                      "taken step: VELOCITY_LIMIT is not exactly |qdot_d| > QDOT_MAX", status);
+            HD_CHECK(!(status & HD_JOINT_LIMIT) ==
+                         !hd_outside(block_of(vals, HF_B_Q_CMD), HD_Q_MIN, HD_Q_MAX, HD_NQ),
+                     "taken step: JOINT_LIMIT is not exactly q_cmd outside Q_MIN..Q_MAX", status);
         }
         if (status == HD_OK) {
             ++steps_ok;
@@ -372,7 +376,8 @@ static int checked_do_step(double t, double period, int n, const double *inputs)
     } else {
         ++steps_held;
         if (n == 1) {
-            HD_CHECK(!(status & HD_VELOCITY_LIMIT), "held step with VELOCITY_LIMIT", status);
+            HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT)),
+                     "held step with a limit bit", status);
             HD_CHECK(same_block(vals, prev, HF_B_Q_CMD),
                      "held step: q_cmd is not the previous command", status);
             HD_CHECK(same_block(vals, prev, HF_B_CHI_F), "held step: chi_f changed", status);

@@ -42,15 +42,21 @@ extern "C" {
 #define CYLINDER_LWR_NONFINITE_RESULT 16 /* the step gave NaN/Inf (held) */
 #define CYLINDER_LWR_INVALID_PARAMS 32 /* parameters refused: non-finite or out of range */
 #define CYLINDER_LWR_VELOCITY_LIMIT 64 /* a |qdot_d| above its joint's CYLINDER_LWR_QDOT_MAX (the step is taken) */
+#define CYLINDER_LWR_JOINT_LIMIT 128 /* a q_cmd outside CYLINDER_LWR_Q_MIN .. CYLINDER_LWR_Q_MAX (the step is taken) */
 /* A step with one of these bits is held: it outputs the held q_cmd and zero velocities
- * (qdot_d, ydot_d) and leaves the state as it was. SINGULAR_JF/_A and VELOCITY_LIMIT alone
- * are warnings. */
+ * (qdot_d, ydot_d) and leaves the state as it was. SINGULAR_JF/_A, VELOCITY_LIMIT and
+ * JOINT_LIMIT alone are warnings. */
 #define CYLINDER_LWR_HOLDS 19
 
 /* joint velocity limits [rad/s|m/s] (the URDF's <limit velocity> or the spec's
  * robot.velocity_limits; HUGE_VAL: none): a taken step with |qdot_d[i]| above one has the
  * VELOCITY_LIMIT bit. qdot_d itself is not limited. */
 #define CYLINDER_LWR_QDOT_MAX {1.91986217719, 1.91986217719, 2.23402144255, 2.23402144255, 3.56047167407, 3.21140582367, 3.21140582367}
+
+/* joint position limits [rad|m] (the URDF's <limit lower upper>; -/+HUGE_VAL: none): a taken
+ * step whose q_cmd leaves them has the JOINT_LIMIT bit. q_cmd itself is not limited. */
+#define CYLINDER_LWR_Q_MIN {-2.96705972839, -2.09439510239, -2.96705972839, -2.09439510239, -2.96705972839, -2.09439510239, -2.96705972839}
+#define CYLINDER_LWR_Q_MAX {2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239, 2.96705972839}
 
 /* tolerances of the status checks */
 #define CYLINDER_LWR_CLOSURE_TOL 1e-06

@@ -335,10 +335,15 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
         cylinder_lwr_hold(c, out);
     } else {
         const double qdot_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_MAX;
+        const double q_min[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MIN;
+        const double q_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MAX;
         for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
             c->q_cmd[i] = out->q_cmd[i];
             if (fabs(out->qdot_d[i]) > qdot_max[i]) {
                 status |= CYLINDER_LWR_VELOCITY_LIMIT;
+            }
+            if (out->q_cmd[i] < q_min[i] || out->q_cmd[i] > q_max[i]) {
+                status |= CYLINDER_LWR_JOINT_LIMIT;
             }
         }
         for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {

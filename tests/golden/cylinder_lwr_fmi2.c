@@ -267,6 +267,10 @@ static void cylinder_lwr_status_text(char *buf, size_t n, int status) {
         int k = snprintf(buf + used, n - used, "%sVELOCITY_LIMIT", used ? "|" : "");
         used += k > 0 ? (size_t)k : 0u;
     }
+    if ((status & 128) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sJOINT_LIMIT", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
     if (used == 0 && n > 2) {
         (void)snprintf(buf, n, "OK");
     }

@@ -112,6 +112,8 @@ class CApi:
     defaults: dict[str, tuple[str, ...]]  # parameter → C literals (column-major)
     warm_start: tuple[str, ...]
     qdot_max: tuple[str, ...]  # C literals per joint [rad/s|m/s], HUGE_VAL: no limit
+    q_min: tuple[str, ...]  # position limits per joint [rad|m], ∓HUGE_VAL: none
+    q_max: tuple[str, ...]
     status: tuple[tuple[str, int, str], ...]  # macro suffix, value, meaning
     holds: int  # the status bits that hold a step
     tolerances: dict[str, str]
@@ -269,6 +271,12 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
     qdot_max = tuple(
         "HUGE_VAL" if j["velocity"] is None else c_double(j["velocity"]) for j in data["joints"]
     )
+    q_min = tuple(
+        "-HUGE_VAL" if j["lower"] is None else c_double(j["lower"]) for j in data["joints"]
+    )
+    q_max = tuple(
+        "HUGE_VAL" if j["upper"] is None else c_double(j["upper"]) for j in data["joints"]
+    )
     if len(warm) != nchi:
         raise ValueError(f"warm_start has {len(warm)} values, expected {nchi}")
 
@@ -293,6 +301,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         Status.NONFINITE_RESULT: "the step gave NaN/Inf (held)",
         Status.INVALID_PARAMS: "parameters refused: non-finite or out of range",
         Status.VELOCITY_LIMIT: "a |qdot_d| above its joint's NAME_QDOT_MAX (the step is taken)",
+        Status.JOINT_LIMIT: "a q_cmd outside NAME_Q_MIN .. NAME_Q_MAX (the step is taken)",
     }
     status = tuple(
         (s.name or "", int(s.value), meanings[s].replace("NAME", up))
@@ -321,6 +330,8 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         defaults=defaults,
         warm_start=warm,
         qdot_max=qdot_max,
+        q_min=q_min,
+        q_max=q_max,
         status=status,
         holds=int(HOLDS),
         tolerances=tolerances,

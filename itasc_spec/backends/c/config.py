@@ -34,8 +34,8 @@ class Status(enum.IntFlag):
     """Bits of the status a controller step returns (``NAME_OK`` … in the C header).
 
     A step with any of the :data:`HOLDS` bits is held: it outputs the held q_cmd and zero
-    velocity and leaves the controller's state as it was. ``SINGULAR_JF``, ``SINGULAR_A`` and
-    ``VELOCITY_LIMIT`` alone are warnings about a step that was taken.
+    velocity and leaves the controller's state as it was. ``SINGULAR_JF``, ``SINGULAR_A``,
+    ``VELOCITY_LIMIT`` and ``JOINT_LIMIT`` alone are warnings about a step that was taken.
     """
 
     OK = 0
@@ -46,6 +46,7 @@ class Status(enum.IntFlag):
     NONFINITE_RESULT = 16  # the step produced a NaN/Inf (e.g. exactly at a singularity)
     INVALID_PARAMS = 32  # set_params/init refused: non-finite or out of range parameters
     VELOCITY_LIMIT = 64  # a taken step's |qdot_d| exceeds a joint's velocity limit (a warning)
+    JOINT_LIMIT = 128  # a taken step's q_cmd is outside a joint's position limits (a warning)
 
 
 # A step with one of these bits is held (NAME_HOLDS in the header).
