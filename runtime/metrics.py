@@ -303,7 +303,11 @@ def figures(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
                 None,
             )
         ]
-    return [*METRICS[sc.number](log, model, sc), joint_rate_figure(log, model)]
+    return [
+        *METRICS[sc.number](log, model, sc),
+        joint_rate_figure(log, model),
+        joint_margin_figure(log, model),
+    ]
 
 
 def joint_rate_figure(log: RunLog, model: Model) -> Figure:
@@ -314,3 +318,14 @@ def joint_rate_figure(log: RunLog, model: Model) -> Figure:
     peak = 100.0 * float(np.max(rates / limits)) if len(rates) else 0.0
     name = "peak joint command rate, of its joint's velocity limit"
     return Figure(name, peak, None, "%", "< 100 % (no VELOCITY_LIMIT)", peak < 100.0)
+
+
+def joint_margin_figure(log: RunLog, model: Model) -> Figure:
+    """How close the joint command came to a position limit (the URDF's): above 0, no step of
+    the generated C/FMU has JOINT_LIMIT."""
+    joints = model.spec.robot.joints
+    lower = np.array([j.lower for j in joints])
+    upper = np.array([j.upper for j in joints])
+    margin = float(np.min(np.minimum(log.q_cmd - lower, upper - log.q_cmd)))
+    name = "smallest distance of the joint command to a position limit"
+    return Figure(name, margin, None, "rad", "> 0 (no JOINT_LIMIT)", margin > 0.0)

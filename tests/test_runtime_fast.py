@@ -474,3 +474,19 @@ def test_joint_rate_figure_is_the_peak_rate_over_the_limit() -> None:
     q_cmd[50:, 5] += 1.3 * limits[5] * 1e-3
     fast = joint_rate_figure(SimpleNamespace(t=t, q_cmd=q_cmd), model)  # type: ignore[arg-type]
     assert fast.passed is False and abs(fast.measured - 130.0) < 1e-6
+
+
+def test_joint_margin_figure_is_the_closest_approach_to_a_limit() -> None:
+    from types import SimpleNamespace
+
+    from runtime.metrics import joint_margin_figure
+
+    model = itasc_spec.load(CYLINDER_SPEC)
+    upper = np.array([j.upper for j in model.spec.robot.joints])
+    q_cmd = np.tile(np.array(model.spec.robot.nominal_q), (10, 1))
+    q_cmd[4, 3] = -upper[3] + 0.05  # joint 4 within 0.05 rad of its lower limit
+    near = joint_margin_figure(SimpleNamespace(q_cmd=q_cmd), model)  # type: ignore[arg-type]
+    assert near.passed and abs(near.measured - 0.05) < 1e-12
+    q_cmd[6, 1] = upper[1] + 0.01  # joint 2 beyond its upper limit
+    out = joint_margin_figure(SimpleNamespace(q_cmd=q_cmd), model)  # type: ignore[arg-type]
+    assert out.passed is False and abs(out.measured + 0.01) < 1e-12
