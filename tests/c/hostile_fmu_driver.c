@@ -367,6 +367,13 @@ static int checked_do_step(double t, double period, int n, const double *inputs)
             HD_CHECK(!(status & HD_JOINT_LIMIT) ==
                          !hd_outside(block_of(vals, HF_B_Q_CMD), HD_Q_MIN, HD_Q_MAX, HD_NQ),
                      "taken step: JOINT_LIMIT is not exactly q_cmd outside Q_MIN..Q_MAX", status);
+        } else { /* n steps, all taken, status or-ed: the last one's limits must show */
+            HD_CHECK(!hd_exceeds(block_of(vals, HF_B_QDOT_D), HD_QDOT_MAX, HD_NQ) ||
+                         (status & HD_VELOCITY_LIMIT),
+                     "n steps: the last |qdot_d| > QDOT_MAX without VELOCITY_LIMIT", status);
+            HD_CHECK(!hd_outside(block_of(vals, HF_B_Q_CMD), HD_Q_MIN, HD_Q_MAX, HD_NQ) ||
+                         (status & HD_JOINT_LIMIT),
+                     "n steps: the last q_cmd outside its limits without JOINT_LIMIT", status);
         }
         if (status == HD_OK) {
             ++steps_ok;
