@@ -151,6 +151,12 @@ class CApi:
         }
 
 
+def _limits(joints: list[dict[str, Any]], key: str, none: str) -> tuple[str, ...]:
+    """A joint limit of the manifest per joint as a C literal; ``none`` (±HUGE_VAL, math.h's
+    infinity) where the manifest has null."""
+    return tuple(none if j[key] is None else c_double(j[key]) for j in joints)
+
+
 def c_double(x: float) -> str:
     """An exact, deterministic C literal of ``x`` (Python's shortest round-trip repr)."""
     x = float(x)
@@ -267,16 +273,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         value = np.asarray(data["defaults"][p.signal], dtype=float).reshape(shapes[p.signal])
         defaults[p.name] = tuple(c_double(v) for v in value.ravel(order="F"))
     warm = tuple(c_double(v) for v in data["warm_start"])
-    # the joints' velocity limits; HUGE_VAL (math.h's +inf) for a joint without one
-    qdot_max = tuple(
-        "HUGE_VAL" if j["velocity"] is None else c_double(j["velocity"]) for j in data["joints"]
-    )
-    q_min = tuple(
-        "-HUGE_VAL" if j["lower"] is None else c_double(j["lower"]) for j in data["joints"]
-    )
-    q_max = tuple(
-        "HUGE_VAL" if j["upper"] is None else c_double(j["upper"]) for j in data["joints"]
-    )
+    joints = data["joints"]
     if len(warm) != nchi:
         raise ValueError(f"warm_start has {len(warm)} values, expected {nchi}")
 
@@ -329,9 +326,9 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         rows=tuple(rows),
         defaults=defaults,
         warm_start=warm,
-        qdot_max=qdot_max,
-        q_min=q_min,
-        q_max=q_max,
+        qdot_max=_limits(joints, "velocity", "HUGE_VAL"),
+        q_min=_limits(joints, "lower", "-HUGE_VAL"),
+        q_max=_limits(joints, "upper", "HUGE_VAL"),
         status=status,
         holds=int(HOLDS),
         tolerances=tolerances,
