@@ -166,9 +166,12 @@ def _c_array(values: np.ndarray) -> str:
     return ", ".join(repr(float(v)) for v in np.asarray(values, dtype=float).ravel())
 
 
-def qdot_max_line(manifest: dict) -> str:
-    """HD_QDOT_MAX, HD_Q_MIN, HD_Q_MAX: the joints' velocity and position limits from the
-    manifest (±HUGE_VAL where there is none)."""
+def shared_tables(manifest: dict) -> str:
+    """What both drivers read from the manifest, after the HD_<status> macros: the status bits
+    with their names (STATUS_BITS, STATUS_NAMES, N_BITS, HD_ALL_BITS) and the joints' velocity
+    and position limits (HD_QDOT_MAX, HD_Q_MIN, HD_Q_MAX; ±HUGE_VAL where there is none)."""
+    bits = [name for name, value in manifest["c"]["status"].items() if value]
+    names = ", ".join(f'"{name.lower()}"' for name in bits)
 
     def array(name: str, key: str, none: str) -> str:
         limits = [j[key] for j in manifest["joints"]]
@@ -177,6 +180,10 @@ def qdot_max_line(manifest: dict) -> str:
 
     return "\n".join(
         [
+            f"static const int STATUS_BITS[] = {{{', '.join(f'HD_{b}' for b in bits)}}};",
+            f"static const char *const STATUS_NAMES[] = {{{names}}};",
+            "#define N_BITS ((int)(sizeof STATUS_BITS / sizeof STATUS_BITS[0]))",
+            f"#define HD_ALL_BITS ({' | '.join(f'HD_{b}' for b in bits)})",
             array("HD_QDOT_MAX", "velocity", "HUGE_VAL"),
             array("HD_Q_MIN", "lower", "-HUGE_VAL"),
             array("HD_Q_MAX", "upper", "HUGE_VAL"),
@@ -223,7 +230,7 @@ def layout_header(capsule: Capsule, manifest: dict) -> str:
     table("HD_INPUT_FIELDS", "inputs", c["inputs"], False)
     table("HD_OUTPUT_FIELDS", "outputs", c["outputs"], False)
     lines.append(f"static const double HD_WARM_START[] = {{{_c_array(manifest['warm_start'])}}};")
-    lines.append(qdot_max_line(manifest))
+    lines.append(shared_tables(manifest))
     lines += special_table(capsule)
     return "\n".join(lines) + "\n"
 
@@ -399,7 +406,7 @@ def fmu_layout_header(fmu: Fmu, manifest: dict) -> str:
     lines.append("};")
     lines += [f"#define HF_B_{b['name'].upper()} {i}" for i, b in enumerate(blocks)]
     lines += special_table(fmu.capsule)
-    lines.append(qdot_max_line(manifest))
+    lines.append(shared_tables(manifest))
     return "\n".join(lines) + "\n"
 
 

@@ -103,13 +103,7 @@ static void mutate_params(HD_PARAMS *p) {
 }
 
 /* ---- tallies ---------------------------------------------------------------------------------- */
-static const int STATUS_BITS[] = {HD_NONFINITE_INPUT, HD_CLOSURE_NOT_CONVERGED, HD_SINGULAR_JF,
-                                  HD_SINGULAR_A, HD_NONFINITE_RESULT, HD_INVALID_PARAMS,
-                                  HD_VELOCITY_LIMIT, HD_JOINT_LIMIT};
-static const char *const STATUS_NAMES[] = {"nonfinite_input", "closure_not_converged",
-                                           "singular_jf", "singular_a", "nonfinite_result",
-                                           "invalid_params", "velocity_limit", "joint_limit"};
-#define N_BITS ((int)(sizeof STATUS_BITS / sizeof STATUS_BITS[0]))
+/* STATUS_BITS, STATUS_NAMES, N_BITS: in the layout header, from the manifest */
 
 static long steps = 0, steps_ok = 0, steps_held = 0, steps_warned = 0, bit_count[N_BITS];
 static long init_calls = 0, init_bits[N_BITS], init_refused_params = 0, init_refused_q = 0;
@@ -282,9 +276,7 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     ++steps;
     tally(bit_count, status);
     HD_CHECK(status == out->status, "returned status != out->status", status);
-    HD_CHECK(status >= 0 && (status & ~(2 * HD_NONFINITE_RESULT - 1) & ~HD_VELOCITY_LIMIT &
-                             ~HD_JOINT_LIMIT) == 0,
-             "unknown status bits", status);
+    HD_CHECK(status >= 0 && (status & ~HD_ALL_BITS) == 0, "unknown status bits", status);
     HD_CHECK(!(status & HD_INVALID_PARAMS), "step set INVALID_PARAMS", status);
     HD_CHECK(same(&before, &after) || !(status & HD_HOLDS), "held step changed the state", status);
     HD_CHECK(memcmp(&before.params, &after.params, sizeof before.params) == 0,

@@ -140,13 +140,7 @@ static int element_valid(unsigned vr, double x) {
 }
 
 /* ---- tallies ----------------------------------------------------------------------------------- */
-static const int STATUS_BITS[] = {HD_NONFINITE_INPUT, HD_CLOSURE_NOT_CONVERGED, HD_SINGULAR_JF,
-                                  HD_SINGULAR_A, HD_NONFINITE_RESULT, HD_INVALID_PARAMS,
-                                  HD_VELOCITY_LIMIT, HD_JOINT_LIMIT};
-static const char *const STATUS_NAMES[] = {"nonfinite_input", "closure_not_converged",
-                                           "singular_jf", "singular_a", "nonfinite_result",
-                                           "invalid_params", "velocity_limit", "joint_limit"};
-#define N_BITS ((int)(sizeof STATUS_BITS / sizeof STATUS_BITS[0]))
+/* STATUS_BITS, STATUS_NAMES, N_BITS: in the layout header, from the manifest */
 static long steps = 0, steps_ok = 0, steps_held = 0, steps_warned = 0, bit_count[N_BITS];
 static long multi_steps = 0, episodes = 0, instantiations = 0, resets = 0, terminations = 0;
 static long init_warning = 0, init_refused_q = 0, set_params_ok = 0, set_params_refused = 0;
@@ -346,9 +340,7 @@ static int checked_do_step(double t, double period, int n, const double *inputs)
     ++steps;
     multi_steps += n > 1;
     for (b = 0; b < N_BITS; ++b) bit_count[b] += (status & STATUS_BITS[b]) != 0;
-    HD_CHECK(status >= 0 && (status & ~(2 * HD_NONFINITE_RESULT - 1) & ~HD_VELOCITY_LIMIT &
-                             ~HD_JOINT_LIMIT) == 0,
-             "unknown status bits", status);
+    HD_CHECK(status >= 0 && (status & ~HD_ALL_BITS) == 0, "unknown status bits", status);
     HD_CHECK(!(status & HD_INVALID_PARAMS), "step set INVALID_PARAMS", status);
     HD_CHECK(nonfinite_in ? status == HD_NONFINITE_INPUT : !(status & HD_NONFINITE_INPUT),
              "NONFINITE_INPUT is not exactly the inputs' non-finiteness", status);
