@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import enum
 import hashlib
 import math
 import re
 from collections.abc import Mapping as AbcMapping
 from dataclasses import replace
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -40,6 +42,7 @@ from itasc_spec.spec.schema import (
 )
 from itasc_spec.spec.yaml_source import Node, read_yaml
 
+_E = TypeVar("_E", bound=enum.Enum)
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _IDENT_VALID = "a C identifier: letters, digits, '_', not starting with a digit"
 # CasADi's rule for Function names (letters, digits, no '__'), and no trailing '_' so that
@@ -419,14 +422,7 @@ def _vkc(node: Node, key: str, all_coords: dict[str, str], task: str) -> tuple[P
     for j, item in enumerate(items):
         sub = f"{key}[{j}]"
         m = Mapping(item, sub, ("type", "coord"))
-        type_node = m.require("type", _PRIMS)
-        type_name = as_str(type_node, f"{sub}.type", _PRIMS)
-        try:
-            ptype = PrimitiveType(type_name)
-        except ValueError:
-            raise SpecError(
-                type_node.loc, f"{sub}.type", f"unknown primitive '{type_name}'", _PRIMS
-            ) from None
+        ptype, _ = _choice(m, "type", f"{sub}.type", PrimitiveType, "primitive", _PRIMS)
         coord_node = m.require("coord", _IDENT_VALID)
         coord = _identifier(coord_node, f"{sub}.coord")
         if coord in all_coords:
@@ -518,15 +514,21 @@ def _outputs(
     return tuple(out)
 
 
-def _mode_and_weight(m: Mapping, key: str, override: str | None) -> tuple[Mode, float]:
-    mode_node = m.require("mode", _MODES)
-    mode_name = as_str(mode_node, f"{key}.mode", _MODES)
+def _choice(
+    m: Mapping, name: str, key: str, kind: type[_E], what: str, valid: str
+) -> tuple[_E, Node]:
+    """The required string ``name`` of ``m`` as a member of the enum ``kind`` (and its node);
+    otherwise a SpecError "unknown WHAT 'text'" naming the valid values."""
+    node = m.require(name, valid)
+    text = as_str(node, key, valid)
     try:
-        mode = Mode(mode_name)
+        return kind(text), node
     except ValueError:
-        raise SpecError(
-            mode_node.loc, f"{key}.mode", f"unknown mode '{mode_name}'", _MODES
-        ) from None
+        raise SpecError(node.loc, key, f"unknown {what} '{text}'", valid) from None
+
+
+def _mode_and_weight(m: Mapping, key: str, override: str | None) -> tuple[Mode, float]:
+    mode, mode_node = _choice(m, "mode", f"{key}.mode", Mode, "mode", _MODES)
     weight: float | None = None
     wnode = m.get("weight")
     if wnode is not None:
