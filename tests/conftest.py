@@ -15,6 +15,7 @@ from itasc_spec.model import Model
 from tests.reference import numpy_controller as ref
 
 ROOT = Path(__file__).resolve().parents[1]
+TESTS = ROOT / "tests"
 SPECS = ROOT / "specs"
 CYLINDER_SPEC = SPECS / "cylinder_lwr.yaml"
 TWO_TASK_SPEC = SPECS / "two_task_lwr.yaml"

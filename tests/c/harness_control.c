@@ -1,4 +1,4 @@
-/* harness_control.c: one deliberate bug per mode, so that tests/test_hostile_inputs.py can show
+/* harness_control.c: one deliberate bug per mode, so that tests/backends/test_hostile_inputs.py can show
  * that its sanitizer and valgrind runs (flags, options, report scan) do catch each kind.
  *
  * usage: harness_control ok|overflow|uninit|leak|signed

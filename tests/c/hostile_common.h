@@ -1,4 +1,4 @@
-/* hostile_common.h: what the hostile-input drivers share (tests/test_hostile_inputs.py).
+/* hostile_common.h: what the hostile-input drivers share (tests/backends/test_hostile_inputs.py).
  *
  * A seeded xorshift64* generator, the pool of hostile numbers, the finiteness checks and the
  * violation counter. Everything is static: each driver is one translation unit.

@@ -1,5 +1,5 @@
 /* hostile_driver.c: the generated C capsule (NAME_init / _set_params / _set_state / _step) under
- * hostile inputs; tests/test_hostile_inputs.py builds it with ASan + UBSan and plain for
+ * hostile inputs; tests/backends/test_hostile_inputs.py builds it with ASan + UBSan and plain for
  * valgrind.
  *
  * usage: hostile_driver SEED N_STEPS

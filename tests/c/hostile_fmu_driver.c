@@ -1,5 +1,5 @@
 /* hostile_fmu_driver.c: an FMU's fmi2 functions (dlopen'ed from binaries/linux64/NAME.so)
- * under hostile inputs; tests/test_hostile_inputs.py builds the FMU binary and this driver
+ * under hostile inputs; tests/backends/test_hostile_inputs.py builds the FMU binary and this driver
  * with ASan + UBSan, and plain for valgrind.
  *
  * usage: hostile_fmu_driver SEED N_STEPS PATH/TO/NAME.so

@@ -4,7 +4,7 @@ The C header, the capsule half of ``NAME.c``, the FMU's modelDescription.xml and
 wrapper are compared with tests/golden/, so that every change to what users compile against
 shows up as a diff in review. Rewrite them only on purpose:
 
-    pytest tests/test_golden.py --update-golden
+    pytest tests/backends/test_golden.py --update-golden
 
 What depends on the installed CasADi rather than on this code (the kernel's body, its work
 sizes and piece count, versions, the FMU's GUID that hashes them) is masked, and numbers are
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import difflib
 import re
-from pathlib import Path
 
 import pytest
 
@@ -24,9 +23,9 @@ import itasc_spec
 from itasc_spec.backends.c import CConfig, render
 from itasc_spec.backends.fmu import render as render_fmu
 from itasc_spec.manifest import manifest
-from tests.conftest import CYLINDER_SPEC
+from tests.conftest import CYLINDER_SPEC, TESTS
 
-GOLDEN = Path(__file__).parent / "golden"
+GOLDEN = TESTS / "golden"
 CAPSULE_START = "/* ---- part 2: capsule"
 
 _MASKS = [

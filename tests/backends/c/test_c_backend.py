@@ -24,7 +24,7 @@ from itasc_spec.backends.c.config import HOLDS
 from itasc_spec.manifest import manifest
 from itasc_spec.model import Model
 from tests.c_support import SANITIZE_FLAGS, axis_model, sanitizer_env
-from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_problem
+from tests.conftest import CYLINDER_SPEC, ROOT, TWO_TASK_SPEC, random_state, ref_problem
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)
@@ -502,7 +502,7 @@ def test_output_is_byte_identical_and_carries_the_hash(tmp_path: Path) -> None:
 
     args = ["compile", str(CYLINDER_SPEC), "--target", "c", "--no-build", "--out"]
     assert main([*args, str(tmp_path / "a")]) == 0
-    root = Path(__file__).resolve().parents[1]
+    root = ROOT
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
     cmd = [sys.executable, str(root / "cli.py"), *args, str(tmp_path / "b")]
     subprocess.run(cmd, cwd=root, env=env, check=True, capture_output=True)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import logging
 import math
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -19,8 +18,8 @@ import yourdfpy
 
 from runtime.models import build_lwr_mjcf
 from runtime.plant import JOINT_NAMES, MODEL_PATH, LwrPlant
+from tests.conftest import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / "itasc_spec" / "robots" / "lwr.urdf"
 
 # Standard DH of the LWR 4+: T_{i-1,i} = Rz(q_i) Tz(d_i) Tx(a_i = 0) Rx(alpha_i)

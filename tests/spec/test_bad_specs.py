@@ -18,9 +18,9 @@ import pytest
 
 import itasc_spec
 from itasc_spec.errors import SpecError
-from tests.conftest import ROOT
+from tests.conftest import ROOT, TESTS
 
-BAD = Path(__file__).resolve().parent / "bad_specs"
+BAD = TESTS / "bad_specs"
 FILES = sorted(BAD.glob("*.yaml"))
 _EXPECT = re.compile(r"\A# expect: (?P<key>\S+): (?P<fragment>.+)$", re.M)
 _LINE = re.compile(r"^# expect-line: (?P<line>\d+)$", re.M)
