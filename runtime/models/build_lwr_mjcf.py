@@ -2,9 +2,9 @@
 
 The MuJoCo model copies, for every link, the URDF joint origin (position + rpy), joint axis,
 joint range, mass, centre of mass and full inertia tensor verbatim, so the two models have the
-same body frames and the same rigid-body dynamics (``tests/runtime/test_lwr_models.py`` checks it). What
-only the MJCF has: capsule collision shapes, the table and floor, the motor actuators, and the
-joint armature/damping below.
+same body frames and the same rigid-body dynamics (``tests/runtime/test_lwr_models.py`` checks
+it). What only the MJCF has: capsule collision shapes, the table and floor, the motor
+actuators, and the joint armature/damping below.
 
 Run ``python runtime/models/build_lwr_mjcf.py`` after editing the URDF or a constant here, and
 commit the regenerated XML.
