@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from itasc_spec import __version__
-from itasc_spec.model import Model
+from itasc_spec.model import Model, startup
 
 
 def manifest(model: Model) -> dict[str, Any]:
@@ -65,6 +65,12 @@ def manifest(model: Model) -> dict[str, Any]:
         "robot": {"urdf": spec.robot.urdf_name, "tip": spec.robot.tip},
         "nominal_q": list(spec.robot.nominal_q),
         "warm_start": model.warm_start().tolist(),
+        "startup": {  # the start-up closure's branch search (itasc_spec.model.startup)
+            "seeds": model.startup_seeds,
+            "iterations": startup.ITERATIONS,
+            "tol": startup.TOL,
+            "max_step": startup.MAX_STEP,
+        },
         "defaults": defaults,
     }
 

@@ -32,7 +32,7 @@ import numpy as np
 from itasc_spec.errors import Location, SpecError
 from itasc_spec.model import Model, se3
 from itasc_spec.model.analysis import RowAnalysis, analyse_rows
-from itasc_spec.model.closure import pose_error
+from itasc_spec.model.closure import closure_residual, pose_error
 from itasc_spec.model.vkc import vkc_pose_and_jacobian
 from itasc_spec.spec.schema import OutputSpec, Spec, TaskSpec
 
@@ -190,7 +190,8 @@ def _groups(projector: np.ndarray, tol: float) -> list[list[int]]:
 
 
 def _task_function(model: Model, task: TaskSpec) -> ca.Function:
-    """(q, χ) → (e, J_vkc, J_r): the closure error of eq. 1 and both Jacobians (numeric)."""
+    """(q, χ) → (e, J_vkc, J_r, residual): the Newton error of eq. 1, both Jacobians and the
+    whole-SE(3) residual (numeric)."""
     q = ca.SX.sym("q", model.n)
     chi = ca.SX.sym("chi", 6)
     kin = model.kinematics(q, task.o2)
@@ -198,12 +199,13 @@ def _task_function(model: Model, task: TaskSpec) -> ca.Function:
     t_w_o1 = np.eye(4) if obj is None else obj.pose.matrix()
     t_rob = se3.compose(se3.sx(np.linalg.inv(t_w_o1)), kin.pose)
     t_vkc, j_vkc = vkc_pose_and_jacobian([p.type for p in task.vkc], chi)
-    return ca.Function("task", [q, chi], [pose_error(t_vkc, t_rob), j_vkc, kin.jacobian])
+    outs = [pose_error(t_vkc, t_rob), j_vkc, kin.jacobian, closure_residual(t_vkc, t_rob)]
+    return ca.Function("task", [q, chi], outs)
 
 
 def _evaluate(f: ca.Function, q: np.ndarray, chi: np.ndarray) -> tuple[np.ndarray, ...]:
-    e, j_vkc, j_r = f(q, chi)
-    return np.asarray(e).ravel(), np.asarray(j_vkc), np.asarray(j_r)
+    e, j_vkc, j_r, res = f(q, chi)
+    return np.asarray(e).ravel(), np.asarray(j_vkc), np.asarray(j_r), np.asarray(res).ravel()
 
 
 def _close(f: ca.Function, q: np.ndarray, chi0: np.ndarray) -> tuple[np.ndarray, float]:
@@ -211,8 +213,8 @@ def _close(f: ca.Function, q: np.ndarray, chi0: np.ndarray) -> tuple[np.ndarray,
     chi = chi0.astype(float).copy()
     best, best_res = chi.copy(), np.inf
     for _ in range(200):
-        e, j_vkc, _ = _evaluate(f, q, chi)
-        res = float(np.linalg.norm(e))
+        e, j_vkc, _, residual = _evaluate(f, q, chi)
+        res = float(residual[0])
         if not np.isfinite(res):
             break
         if res < best_res:
@@ -544,8 +546,9 @@ def check_model(model: Model, q: np.ndarray | None = None) -> Report:
     findings = report.findings
     findings.extend(_check_limits(model))
     functions = [_task_function(model, t) for t in spec.tasks]
-    # the loop closed as the controller closes it (its Newton steps from the warm start); if
-    # that fails, by robust minimum-norm steps, to tell a bad warm start from a singular J_f
+    # the loop closed as every backend closes it at start-up (the branch search from the warm
+    # start); if that fails, by robust minimum-norm steps, to tell a bad warm start from a
+    # singular J_f
     try:
         chi_model: np.ndarray | None = model.closed_chi(q)
         model_error: SpecError | None = None
@@ -555,10 +558,10 @@ def check_model(model: Model, q: np.ndarray | None = None) -> Report:
     for ti, (task, f) in enumerate(zip(spec.tasks, functions, strict=True)):
         if chi_model is not None:
             chi = chi_model[6 * ti : 6 * ti + 6]
-            res = float(np.linalg.norm(_evaluate(f, q, chi)[0]))
+            res = float(_evaluate(f, q, chi)[3][0])
         else:
             chi, res = _close(f, q, warm[6 * ti : 6 * ti + 6])
-        _, j_vkc, j_r = _evaluate(f, q, chi)
+        _, j_vkc, j_r, _ = _evaluate(f, q, chi)
         report.tasks.append(TaskState(task, chi, res, j_vkc, j_r, _ratio(j_vkc)))
         if not (res < 1e-8 and np.all(np.isfinite(j_vkc)) and np.all(np.isfinite(j_r))):
             findings.append(

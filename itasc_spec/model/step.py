@@ -25,10 +25,9 @@ from itasc_spec.model.layout import (
 )
 from itasc_spec.model.linalg import solve
 from itasc_spec.model.robot import RobotKinematics, robot_kinematics
+from itasc_spec.model.startup import Startup, search, seed_count, startup_function
 from itasc_spec.robots import read_urdf
 from itasc_spec.spec.schema import Spec, TaskSpec
-
-WARM_START_CALLS = 30  # step calls tried to close the loop at nominal_q from the spec's warm start
 
 
 class Model:
@@ -59,6 +58,10 @@ class Model:
         obj = self.spec.object(task.o1)
         return np.eye(4) if obj is None else obj.pose.matrix()
 
+    def _task_pose(self, task: TaskSpec, kin: RobotKinematics) -> ca.SX:
+        """T_o1_o2(q) from the robot side: the object's pose inverted, then the robot's."""
+        return se3.compose(se3.sx(np.linalg.inv(self._object_pose(task))), kin.pose)
+
     @functools.cached_property
     def _expressions(self) -> dict[str, ca.SX]:
         s = self._symbols
@@ -73,8 +76,7 @@ class Model:
         row = 0
         for ti, task in enumerate(self.spec.tasks):
             k = kin[task.o2]
-            t_o1_w = se3.sx(np.linalg.inv(self._object_pose(task)))
-            t_rob = se3.compose(t_o1_w, k.pose)
+            t_rob = self._task_pose(task, k)
             prims = [p.type for p in task.vkc]
             chi, j_vkc, residual, _ = close_loop(
                 prims,
@@ -210,34 +212,49 @@ class Model:
     def warm_start(self) -> np.ndarray:
         return np.concatenate([np.array(t.warm_start) for t in self.spec.tasks])
 
+    def startup_function(self) -> ca.Function:
+        """``NAME_startup(q, chi, chi_ws, seed)``: one step of the start-up branch search
+        (:mod:`itasc_spec.model.startup`), the Function every backend's start-up closure runs."""
+        return self._startup
+
+    @functools.cached_property
+    def _startup(self) -> ca.Function:
+        q = ca.SX.sym("q", self.n)
+        kin = {o2: self.kinematics(q, o2) for o2 in sorted({t.o2 for t in self.spec.tasks})}
+        poses = [self._task_pose(t, kin[t.o2]) for t in self.spec.tasks]
+        return startup_function(self.spec.name, q, self.spec.tasks, poses)
+
+    @property
+    def startup_seeds(self) -> int:
+        return seed_count(self.spec.tasks)
+
+    def close_at_startup(self, q: np.ndarray, guess: np.ndarray | None = None) -> Startup:
+        """The start-up closure at ``q`` from ``guess`` (default: the spec's warm start): the
+        closed branch nearest the guess for every task that closes (see ``Startup.closed``)."""
+        ws = self.warm_start() if guess is None else np.asarray(guess, dtype=float).ravel()
+        f = self._startup
+        q = np.asarray(q, dtype=float).ravel()
+
+        def step(q: np.ndarray, chi: np.ndarray, ws: np.ndarray, seed: float) -> tuple:
+            out = f(q, chi, ws, seed)
+            return tuple(np.asarray(o, dtype=float).ravel() for o in out)
+
+        return search(step, q, ws, self.n_tasks, self.startup_seeds)
+
     def closed_chi(self, q: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
-        """χ_f with the loop closed at ``q``, iterating the step from ``guess`` (or the spec's
-        warm start); a SpecError naming the task's warm_start if it does not converge."""
-        chi = self.warm_start() if guess is None else np.asarray(guess, dtype=float)
-        inputs = {
-            "q": q,
-            "q_cmd": q,
-            "tau_ext": np.zeros(self.n),
-            "y_d": np.zeros(self.m),
-            "y_d_dot": np.zeros(self.m),
-            "tau_y_d": np.zeros(self.m),
-            "tau_y_d_dot": np.zeros(self.m),
-            **self.default_parameters(),
-        }
-        residual = np.full(self.n_tasks, np.inf)
-        for _ in range(WARM_START_CALLS):
-            out = self._step(chi_f_guess=chi, **inputs)
-            chi = np.asarray(out["chi_f"]).ravel()
-            residual = np.asarray(out["closure_residual"]).ravel()
-            if np.all(residual < 1e-12):
-                return chi
-        bad = int(np.argmax(~(residual < 1e-12)))
+        """χ_f with the loop closed at ``q``: the start-up search from ``guess`` (or the spec's
+        warm start); a SpecError naming the first task whose loop does not close."""
+        result = self.close_at_startup(q, guess)
+        if np.all(result.closed):
+            return result.chi
+        bad = int(np.argmin(result.closed))
         task = self.spec.tasks[bad]
         raise SpecError(
             Location(self.spec.source, task.loc.line, task.loc.col),
             f"tasks[{bad}].warm_start",
-            "the loop does not close from the warm start at nominal_q "
-            f"(residual {residual[bad]:.3g})",
-            "feature coordinates near the solution at robot.nominal_q "
-            "(avoid singular values, e.g. r = 0)",
+            f"the loop of task '{task.name}' does not close at robot.nominal_q: no branch "
+            f"within reach of the warm start and its π-shifted seeds (smallest residual "
+            f"{result.residual[bad]:.3g})",
+            f"a VKC that can reach T_{task.o1}_{task.o2} at nominal_q, and feature "
+            "coordinates near the solution (avoid singular values, e.g. r = 0)",
         )

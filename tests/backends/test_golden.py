@@ -46,10 +46,12 @@ def normalise(text: str) -> str:
 def _outputs() -> dict[str, str]:
     model = itasc_spec.load(CYLINDER_SPEC)
     data = manifest(model)
-    c = render(model.step_function(), data, CConfig()).files
+    startup = model.startup_function()
+    c = render(model.step_function(), data, CConfig(), startup=startup).files
     source = c["cylinder_lwr.c"]
     assert source.count(CAPSULE_START) == 1
-    fmu = render_fmu(model.step_function(), data, {"y_d": model.default_inputs()["y_d"]}).files
+    y_d = {"y_d": model.default_inputs()["y_d"]}
+    fmu = render_fmu(model.step_function(), data, y_d, startup=startup).files
     return {
         "cylinder_lwr.h": c["cylinder_lwr.h"],
         "cylinder_lwr_capsule.c": source[source.index(CAPSULE_START) :],

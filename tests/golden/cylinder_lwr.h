@@ -30,6 +30,9 @@ extern "C" {
 #define CYLINDER_LWR_SZ_RES <n>
 #define CYLINDER_LWR_SZ_IW <n>
 #define CYLINDER_LWR_SZ_W <n>
+/* work sizes of the start-up closure's kernel (cylinder_lwr_close_loop) */
+#define CYLINDER_LWR_STARTUP_SZ_IW <n>
+#define CYLINDER_LWR_STARTUP_SZ_W <n>
 /* cylinder_lwr.c compiles as one unit or as this many, each with -DCYLINDER_LWR_PART=k */
 #define CYLINDER_LWR_NPARTS <n>
 
@@ -62,8 +65,15 @@ extern "C" {
 #define CYLINDER_LWR_CLOSURE_TOL 1e-06
 #define CYLINDER_LWR_JF_RATIO_TOL 0.001
 #define CYLINDER_LWR_A_RATIO_TOL 0.001
-#define CYLINDER_LWR_INIT_TOL 1e-12
-#define CYLINDER_LWR_INIT_CALLS 30
+#define CYLINDER_LWR_STARTUP_TOL 1e-12
+
+/* the start-up closure (cylinder_lwr_close_loop): from the warm start moved by pi on every subset of
+ * a task's rotation coordinates (STARTUP_SEEDS seeds), at most STARTUP_ITERATIONS damped
+ * Newton steps on the log-map error; kept: results whose whole SE(3) residual (the rotation as
+ * an angle) is <= STARTUP_TOL; chosen per task: the kept one nearest the warm start */
+#define CYLINDER_LWR_WARM_START {-0.05, 1.5708, -0.45, 3.1416, 0, -1.5708}
+#define CYLINDER_LWR_STARTUP_SEEDS 16
+#define CYLINDER_LWR_STARTUP_ITERATIONS 20
 
 /* rows of y, ydot_d, tau_y, C_y and A */
 #define CYLINDER_LWR_ROW_CYL_H 0 /* cyl.h: impedance, y in m */
@@ -119,21 +129,33 @@ typedef struct {
     double chi_f[CYLINDER_LWR_NCHI]; /* state: feature coordinates, warm start of the closure */
     cylinder_lwr_inputs init_in; /* scratch of init */
     cylinder_lwr_outputs init_out; /* scratch of init and eval */
+    double su_chi[CYLINDER_LWR_NCHI]; /* scratch of close_loop: the search's iterate */
+    double su_next[CYLINDER_LWR_NCHI]; /* ... its next iterate */
+    double su_residual[CYLINDER_LWR_NT]; /* ... whole SE(3) residual per task [m|rad] */
+    double su_distance[CYLINDER_LWR_NT]; /* ... distance to the warm start per task */
+    double su_seed; /* ... seed index, -1 after the first Newton step */
     const double *arg[CYLINDER_LWR_SZ_ARG];
     double *res[CYLINDER_LWR_SZ_RES];
-    int iw[CYLINDER_LWR_SZ_IW > 0 ? CYLINDER_LWR_SZ_IW : 1];
-    double w[CYLINDER_LWR_SZ_W > 0 ? CYLINDER_LWR_SZ_W : 1];
+    int iw[1]; /* max(SZ_IW, STARTUP_SZ_IW, 1) */
+    double w[350]; /* max(SZ_W, STARTUP_SZ_W, 1) */
 } cylinder_lwr_controller;
 
 /* The spec's parameter values. */
 cylinder_lwr_params cylinder_lwr_default_params(void);
 
 /* Sets the parameters (default ones if params is 0), q_cmd = q0, and closes the loop at q0
- * from the spec's warm start. Returns the status of the last closure step; if it did not
- * converge, chi_f is left at the warm start. (CYLINDER_LWR_INVALID_PARAMS or
- * CYLINDER_LWR_NONFINITE_INPUT: nothing was changed.) Also the way to recover from a closure that
- * no longer converges (steps held with CYLINDER_LWR_CLOSURE_NOT_CONVERGED). */
+ * with cylinder_lwr_close_loop. Returns its status and that of a step evaluated at the closed loop
+ * (singularity bits); if a task's loop does not close (CYLINDER_LWR_CLOSURE_NOT_CONVERGED) or that
+ * step is not finite, chi_f is left at the warm start. (CYLINDER_LWR_INVALID_PARAMS or CYLINDER_LWR_NONFINITE_INPUT:
+ * nothing was changed.) Also the way to recover from a closure that no longer converges
+ * (steps held with CYLINDER_LWR_CLOSURE_NOT_CONVERGED). */
 int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]);
+
+/* The start-up closure at q (see CYLINDER_LWR_STARTUP_SEEDS): chi_f = per task the closed branch
+ * nearest the warm start, or the warm start if none closes. Returns CYLINDER_LWR_OK if every task
+ * closed, else CYLINDER_LWR_CLOSURE_NOT_CONVERGED. Uses c only as work memory (up to
+ * STARTUP_SEEDS * STARTUP_ITERATIONS kernel calls: for start-up, not for a control period). */
+int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]);
 
 /* Replaces the parameters; refused (CYLINDER_LWR_INVALID_PARAMS) if any is non-finite or out of
  * range: w in [0, 1], kp >= 0, damping >= 0, weights, stiffnesses and period > 0, the diagonal

@@ -221,8 +221,62 @@ void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_outputs *o
     }
 }
 
+int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]) {
+    /* as itasc_spec.model.startup.search: every arithmetic operation is in the kernel */
+    const double ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
+    double best[CYLINDER_LWR_NT];
+    const double *arg[4];
+    double *res[3];
+    int s, k, i, t, closed = 1;
+    arg[0] = q;
+    arg[1] = c->su_chi;
+    arg[2] = ws;
+    arg[3] = &c->su_seed;
+    res[0] = c->su_next;
+    res[1] = c->su_residual;
+    res[2] = c->su_distance;
+    for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+        chi_f[i] = ws[i];
+    }
+    for (t = 0; t < CYLINDER_LWR_NT; ++t) {
+        best[t] = HUGE_VAL;
+    }
+    for (s = 0; s < CYLINDER_LWR_STARTUP_SEEDS; ++s) {
+        for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+            c->su_chi[i] = ws[i];
+        }
+        c->su_seed = (double)s;
+        for (k = 0; k < CYLINDER_LWR_STARTUP_ITERATIONS; ++k) {
+            int all = 1;
+            (void)cylinder_lwr_startup_kernel(arg, res, c->iw, c->w);
+            for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+                c->su_chi[i] = c->su_next[i];
+            }
+            c->su_seed = -1;
+            for (t = 0; t < CYLINDER_LWR_NT; ++t) {
+                all = all && c->su_residual[t] <= CYLINDER_LWR_STARTUP_TOL;
+            }
+            if (all) {
+                break;
+            }
+        }
+        for (t = 0; t < CYLINDER_LWR_NT; ++t) {
+            if (c->su_residual[t] <= CYLINDER_LWR_STARTUP_TOL && c->su_distance[t] < best[t]) {
+                best[t] = c->su_distance[t];
+                for (i = 6 * t; i < 6 * t + 6; ++i) {
+                    chi_f[i] = c->su_chi[i];
+                }
+            }
+        }
+    }
+    for (t = 0; t < CYLINDER_LWR_NT; ++t) {
+        closed = closed && best[t] < HUGE_VAL;
+    }
+    return closed ? CYLINDER_LWR_OK : CYLINDER_LWR_CLOSURE_NOT_CONVERGED;
+}
+
 int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]) {
-    int i, k, status;
+    int i, status;
     if (params != 0 && cylinder_lwr_check_params(params) != CYLINDER_LWR_OK) {
         return CYLINDER_LWR_INVALID_PARAMS;
     }
@@ -236,12 +290,7 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         c->q_cmd[i] = q0[i];
     }
-    c->chi_f[0] = -0.05;
-    c->chi_f[1] = 1.5708;
-    c->chi_f[2] = -0.45;
-    c->chi_f[3] = 3.1416;
-    c->chi_f[4] = 0;
-    c->chi_f[5] = -1.5708;
+    status = cylinder_lwr_close_loop(c, q0, c->chi_f);
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         c->init_in.q[i] = 0;
     }
@@ -263,32 +312,15 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         c->init_in.q[i] = q0[i];
     }
-    /* as Model.closed_chi: step from the warm start until every residual < INIT_TOL */
+    /* one step evaluated at the closed loop, for its status (singularities) */
     cylinder_lwr_bind(c, &c->init_in, &c->init_out);
-    for (k = 0; k < CYLINDER_LWR_INIT_CALLS; ++k) {
-        int closed = 1;
-        (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
-        if (!cylinder_lwr_finite(c->init_out.chi_f, CYLINDER_LWR_NCHI)) {
-            break;
-        }
-        for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
-            c->chi_f[i] = c->init_out.chi_f[i];
-        }
-        for (i = 0; i < CYLINDER_LWR_NT; ++i) {
-            closed = closed && c->init_out.closure_residual[i] < CYLINDER_LWR_INIT_TOL;
-        }
-        if (closed) {
-            break;
-        }
-    }
-    status = cylinder_lwr_check(&c->init_out);
+    (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
+    status |= cylinder_lwr_check(&c->init_out);
     if (status & (CYLINDER_LWR_CLOSURE_NOT_CONVERGED | CYLINDER_LWR_NONFINITE_RESULT)) {
-        c->chi_f[0] = -0.05;
-        c->chi_f[1] = 1.5708;
-        c->chi_f[2] = -0.45;
-        c->chi_f[3] = 3.1416;
-        c->chi_f[4] = 0;
-        c->chi_f[5] = -1.5708;
+        const double ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
+        for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+            c->chi_f[i] = ws[i];
+        }
     }
     c->init_out.status = status;
     return status;

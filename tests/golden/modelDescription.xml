@@ -260,7 +260,7 @@
       causality="input"
       variability="continuous"
       description="desired outputs: cyl.beta">
-      <Real start="-1.37227113277e-36" unit="rad"/>
+      <Real start="-8.04559997112e-36" unit="rad"/>
     </ScalarVariable>
     <!-- 20 -->
     <ScalarVariable

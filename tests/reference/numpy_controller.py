@@ -247,6 +247,14 @@ def closure_error(primitives: Sequence[str], chi: np.ndarray, T_rob: np.ndarray)
     return np.concatenate([T_e[:3, 3], vee(0.5 * (R_e - R_e.T))])
 
 
+def closure_residual(primitives: Sequence[str], chi: np.ndarray, T_rob: np.ndarray) -> float:
+    """sqrt(|p_e|^2 + theta^2) of T_e = T_vkc(chi)^-1 T_rob: the whole SE(3) closure error,
+    the rotation error as its angle (Pinocchio's log3), so a pi error reads pi."""
+    T_e = inv_pose(vkc_pose(primitives, chi)) @ T_rob
+    theta = float(np.linalg.norm(pinocchio.log3(T_e[:3, :3])))
+    return float(np.hypot(np.linalg.norm(T_e[:3, 3]), theta))
+
+
 def _newton(
     primitives: Sequence[str],
     T_rob: np.ndarray,
@@ -351,7 +359,7 @@ def reference_step(
         else:
             chi = _newton(task.primitives, T_rob, chi_guess[t], closure_iterations, None)
         chi_f[t] = chi
-        residual[t] = np.linalg.norm(closure_error(task.primitives, chi, T_rob))
+        residual[t] = closure_residual(task.primitives, chi, T_rob)
         J_vkc[t] = vkc_jacobian(task.primitives, chi)
         J_r_all[t] = J_r
 

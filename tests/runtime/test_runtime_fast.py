@@ -413,14 +413,15 @@ def test_sim_speed_benchmark_runs() -> None:
 
 
 def test_c_closed_loop_is_the_models_warm_start(c_library) -> None:  # type: ignore[no-untyped-def]
-    """The C run's start needs no CasADi Function: χ_f and y at nominal_q from NAME_eval."""
+    """The C run's start needs no CasADi Function: χ_f by NAME_close_loop, bit for bit the
+    model's start-up search, and y at nominal_q from NAME_eval."""
     model, lib = c_library
     q0 = np.array(model.spec.robot.nominal_q)
     chi, y = lib.controller(model.default_parameters()).closed_loop(q0)
-    np.testing.assert_allclose(chi, model.closed_chi(q0), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(chi, model.closed_chi(q0))
     np.testing.assert_allclose(y, model.default_inputs(q0)["y_d"], rtol=0, atol=1e-12)
     with pytest.raises(ValueError, match="does not close"):
-        lib.controller().closed_loop(q0, calls=1, tol=0.0)
+        lib.controller().closed_loop(np.full_like(q0, np.nan))
 
 
 def test_contact_force_and_torque_from_mujoco_are_the_sum_over_contacts() -> None:

@@ -308,7 +308,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         "CLOSURE_TOL": c_double(config.closure_tol),
         "JF_RATIO_TOL": c_double(config.jf_ratio_tol),
         "A_RATIO_TOL": c_double(config.a_ratio_tol),
-        "INIT_TOL": c_double(config.init_tol),
+        "STARTUP_TOL": c_double(float(data["startup"]["tol"])),
     }
     return CApi(
         prefix=prefix,

@@ -68,8 +68,6 @@ class CConfig:
     closure_tol: float = 1e-6  # [m|rad] residual above which CLOSURE_NOT_CONVERGED is set
     jf_ratio_tol: float = 1e-3  # Hadamard ratio |det J| / Π‖J_:,i‖ below which J_f is singular
     a_ratio_tol: float = 1e-3  # the same for the rows of A W_q^-1/2 (sqrt(det G / Π G_ii))
-    init_tol: float = 1e-12  # NAME_init iterates the closure until every residual is below this
-    init_calls: int = 30  # … or this many kernel calls (as Model.closed_chi)
     # Kernels longer than 1.5 × this many instructions are cut into pieces of about this size,
     # each compiled as its own unit, in parallel (0: one piece). gcc's time grows faster than a
     # function's length, so this also lowers the total compile time.

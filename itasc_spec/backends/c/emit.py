@@ -45,23 +45,33 @@ def _environment() -> jinja2.Environment:
     )
 
 
-def render(f: ca.Function, data: dict[str, Any], config: CConfig | None = None) -> Sources:
-    """The C sources of step Function ``f`` with manifest ``data`` (deterministic)."""
+def render(
+    f: ca.Function,
+    data: dict[str, Any],
+    config: CConfig | None = None,
+    *,
+    startup: ca.Function,
+) -> Sources:
+    """The C sources of step Function ``f`` and start-up closure Function ``startup``
+    (``Model.startup_function()``) with manifest ``data`` (deterministic)."""
     config = config or CConfig()
     name = data["name"]
     checked = with_checks(f)
     kernel = generate_kernel(checked, name, config.piece_size)
+    startup_kernel = generate_kernel(startup, f"{name}_startup")
     api = describe(checked, data, kernel, config)
     context = {
         "p": name,
         "P": api.upper,
         "api": api,
         "kernel": kernel,
+        "startup": startup_kernel,
+        "startup_seeds": data["startup"]["seeds"],
+        "startup_iterations": data["startup"]["iterations"],
         "sha256": data["spec_sha256"],
         "spec_file": ascii_text(Path(data["spec"]).name),
         "generator": data["generator"],
         "casadi_version": kernel.casadi_version,
-        "init_calls": config.init_calls,
         "cc": config.cc,
         "cflags": " ".join(config.cflags()),
     }
@@ -94,7 +104,9 @@ def emit_and_build(
 ) -> tuple[list[Path], BuildResult | None]:
     """As :func:`emit`, also returning the build's result (its compile time) if it built."""
     config = config or CConfig()
-    sources = render(model.step_function(), manifest(model), config)
+    sources = render(
+        model.step_function(), manifest(model), config, startup=model.startup_function()
+    )
     name = model.spec.name
     out = Path(out)
     result = None

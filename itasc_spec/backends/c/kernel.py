@@ -44,6 +44,11 @@ _SIGNATURE = (
 _WORK = re.compile(r"if \(sz_(arg|res|iw|w)\) \*sz_\1 = (\d+);")
 _ARG_NULL_CHECK = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
 _RES_NULL_CHECK = re.compile(r"if \(res\[(\d+)\]!=0\) res\[\1\]")
+# CasADi's if_else and logic on doubles as truth values, made explicit (clang's -Wconversion
+# rejects a double as a condition): the same values, NaN included (NaN != 0 is true).
+_DOUBLE_CONDITION = re.compile(r"\((a\d+)\?")
+_DOUBLE_NOT = re.compile(r"\(!(a\d+)\)")
+_DOUBLE_LOGIC = re.compile(r"\((a\d+)(&&|\|\|)(a\d+)\)")
 
 
 @dataclass(frozen=True)
@@ -147,6 +152,9 @@ def _single(f: ca.Function, prefix: str) -> Kernel:
     body = body.replace("casadi_real", "double").replace("casadi_int", "int")
     body = _ARG_NULL_CHECK.sub(r"arg[\1][\2]", body)  # the capsule never passes null pointers
     body = _RES_NULL_CHECK.sub(r"res[\1]", body)
+    body = _DOUBLE_CONDITION.sub(r"(\1!=0.0?", body)
+    body = _DOUBLE_NOT.sub(r"(\1==0.0)", body)
+    body = _DOUBLE_LOGIC.sub(r"(\1!=0.0\2\3!=0.0)", body)
     helpers = []
     for name, definition in _AUX.items():
         if f"{name}(" in body:

@@ -113,13 +113,16 @@ class CLibrary:
         self._get_state = self.lib[f"{p}_get_state"]
         self._get_state.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
         self._get_state.restype = None
+        self._close_loop = self.lib[f"{p}_close_loop"]
+        self._close_loop.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
         self._step = self.lib[f"{p}_step"]
         self._step.argtypes = [ctrl_p, ctypes.POINTER(self.Inputs), ctypes.POINTER(self.Outputs)]
         self._eval = self.lib[f"{p}_eval"]
         self._eval.argtypes = [ctrl_p, ctypes.POINTER(_DOUBLE_P), ctypes.POINTER(_DOUBLE_P)]
         self._defaults = self.lib[f"{p}_default_params"]
         self._defaults.restype = self.Params
-        for fn in (self._init, self._set_params, self._set_state, self._step, self._eval):
+        fns = (self._init, self._set_params, self._set_state, self._close_loop, self._step)
+        for fn in (*fns, self._eval):
             fn.restype = ctypes.c_int
 
         # the stateless call: one buffer per step-Function input/output, wired once
@@ -268,30 +271,23 @@ class CController:
         out["status"] = np.array(status)
         return out
 
-    def closed_loop(
-        self, q: Any, tol: float = 1e-12, calls: int = 30
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(χ_f, y) with the loop closed at ``q`` from the spec's warm start, by the stateless
-        step (``NAME_eval``, this controller's parameters): the step iterated on its χ_f until
-        every closure residual is below ``tol`` (at most ``calls`` times), then once more for
-        y, as ``Model.closed_chi(q)`` and ``Model.default_inputs(q)["y_d"]`` do with the
-        CasADi Function (so a C run needs no CasADi Function at all). ValueError if the loop
-        does not close."""
+    def closed_loop(self, q: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(χ_f, y) with the loop closed at ``q`` by ``NAME_close_loop`` (the start-up branch
+        search from the spec's warm start, as ``Model.closed_chi(q)``), and y of the stateless
+        step (``NAME_eval``, this controller's parameters) there, as
+        ``Model.default_inputs(q)["y_d"]`` (so a C run needs no CasADi Function at all).
+        ValueError if some task's loop does not close."""
         lib = self.lib
-        q = np.asarray(q, dtype=float).ravel()
+        q = np.ascontiguousarray(np.asarray(q, dtype=float).ravel())
         self._check_size("q", q, len(self._in_views["q"]))
-        inputs = {"q": q, "q_cmd": q, **self.params}
-        chi = np.asarray(lib.manifest["warm_start"], dtype=float)
-        for _ in range(calls):
-            out = lib(**inputs, chi_f_guess=chi)
-            chi = out["chi_f"].ravel()
-            residual = out["closure_residual"].ravel()
-            if np.all(residual < tol):
-                y = lib(**inputs, chi_f_guess=chi)["y"].ravel()
-                return chi, y
-        raise ValueError(
-            f"{lib.name}: the loop does not close at q (residual {residual.max():.3g})"
+        chi = np.zeros(len(self._out_views["chi_f"]))
+        status = lib._close_loop(
+            self._mem, q.ctypes.data_as(_DOUBLE_P), chi.ctypes.data_as(_DOUBLE_P)
         )
+        if status != Status.OK:
+            raise ValueError(f"{lib.name}: the loop does not close at q (start-up search)")
+        y = lib(q=q, q_cmd=q, **self.params, chi_f_guess=chi)["y"].ravel()
+        return chi, y
 
     def batch(self, steps: int) -> StepBatch:
         """Preallocated inputs and outputs for ``steps`` calls of ``NAME_step`` (see

@@ -118,6 +118,8 @@ def render(
     data: dict[str, Any],
     input_starts: dict[str, Any] | None = None,
     config: FmuConfig | None = None,
+    *,
+    startup: ca.Function,
 ) -> FmuSources:
     """The files of the FMU of step Function ``f`` with manifest ``data`` (deterministic).
 
@@ -126,7 +128,7 @@ def render(
     ``q`` at the spec's ``nominal_q``.
     """
     config = config or FmuConfig()
-    capsule = render_capsule(f, data, config.c)
+    capsule = render_capsule(f, data, config.c, startup=startup)
     api, name = capsule.api, data["name"]
     starts = {"q": list(data["nominal_q"])}
     for k, v in (input_starts or {}).items():
@@ -246,7 +248,9 @@ def emit_and_build(
     config = config or FmuConfig()
     data = manifest(model)
     y_d = model.default_inputs()["y_d"]
-    sources = render(model.step_function(), data, {"y_d": y_d}, config)
+    sources = render(
+        model.step_function(), data, {"y_d": y_d}, config, startup=model.startup_function()
+    )
     name = sources.name
     out = Path(out)
     result = None

@@ -491,9 +491,13 @@ def test_benchmark_runs(built_all: dict[str, Built], tmp_path: Path) -> None:
 
 def test_output_is_byte_identical_and_carries_the_hash(tmp_path: Path) -> None:
     model = itasc_spec.load(CYLINDER_SPEC)
-    first = render(model.step_function(), manifest(model), CConfig()).files
-    again_model = itasc_spec.load(CYLINDER_SPEC)
-    second = render(again_model.step_function(), manifest(again_model), CConfig()).files
+    first = render(
+        model.step_function(), manifest(model), CConfig(), startup=model.startup_function()
+    ).files
+    again = itasc_spec.load(CYLINDER_SPEC)
+    second = render(
+        again.step_function(), manifest(again), CConfig(), startup=again.startup_function()
+    ).files
     assert first == second
     for fname, text in first.items():
         assert model.spec.sha256 in text, fname

@@ -88,7 +88,10 @@ def test_free_variables_are_refused() -> None:
 
 def test_generated_source_selects_units_with_the_part_macro() -> None:
     model = itasc_spec.load(CYLINDER_SPEC)
-    sources = render(model.step_function(), manifest(model), CConfig(piece_size=1000))
+    config = CConfig(piece_size=1000)
+    sources = render(
+        model.step_function(), manifest(model), config, startup=model.startup_function()
+    )
     kernel, text = sources.kernel, sources.files["cylinder_lwr.c"]
     assert kernel.parts == 5 and kernel.part_macro == "CYLINDER_LWR_PART"
     for k in range(kernel.parts):
