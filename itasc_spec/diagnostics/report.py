@@ -76,8 +76,8 @@ def format_report(report: Report) -> str:
         values = ", ".join(f"{c} = {v:.4f}" for c, v in zip(st.task.coords, st.chi, strict=True))
         cond = "∞" if st.ratio <= 0 else f"{1.0 / st.ratio:.3g}"
         lines.append(
-            f"task {st.task.name}: {st.task.o1} → {st.task.o2}; {values}; "
-            f"closure residual {st.residual:.1e}; cond(J_f) = {cond}"
+            f"task {st.task.name}: {st.task.o1} → {st.task.o2}; starts from {values}; "
+            f"closure residual {st.residual:.1e} (whole SE(3)); cond(J_f) = {cond}"
         )
     if report.a is not None and report.a_rank is not None:
         m, n = report.a.shape

@@ -222,9 +222,11 @@ def test_closure_cylinder_converges(panda_model):
     inputs = _inputs(rng, problem, chi_f_guess=guess)
     out0 = ref.reference_step(problem, inputs, closure_iterations=0)
     np.testing.assert_array_equal(out0["chi_f"], guess)
+    # the residual is the whole SE(3) error, the rotation as an angle θ ≥ sin θ = ‖vee‖
     np.testing.assert_allclose(
-        out0["closure_residual"], [np.linalg.norm(ref.closure_error(CYLINDER, guess, T_rob))]
+        out0["closure_residual"], [ref.closure_residual(CYLINDER, guess, T_rob)]
     )
+    assert out0["closure_residual"][0] >= np.linalg.norm(ref.closure_error(CYLINDER, guess, T_rob))
     out4 = ref.reference_step(problem, inputs, closure_iterations=4)
     assert out4["closure_residual"][0] < 1e-10
     out_conv = ref.reference_step(problem, inputs)
