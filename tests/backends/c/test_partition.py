@@ -96,7 +96,7 @@ def test_generated_source_selects_units_with_the_part_macro() -> None:
     assert kernel.parts == 5 and kernel.part_macro == "CYLINDER_LWR_PART"
     for k in range(kernel.parts):
         assert text.count(f"#if !defined(CYLINDER_LWR_PART) || CYLINDER_LWR_PART == {k}\n") == (
-            1 if k else 3  # piece 0, the dispatcher and the capsule are in unit 0
+            1 if k else 4  # piece 0, the dispatcher, the start-up kernel, the capsule: unit 0
         )
     assert "#define CYLINDER_LWR_NPARTS 5" in sources.files["cylinder_lwr.h"]
     assert kernel.sz_w >= kernel.n_link > 0
