@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +42,10 @@ def _load(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 def cmd_compile(args: argparse.Namespace) -> int:
     from itasc_spec.backends.registry import TARGETS
+    from itasc_spec.backends.staging import check_out
 
+    if args.out:
+        check_out(args.out)  # before the work: a bad --out is refused at once
     model = _load(args)
     _run_checks(model, args.strict)
     out = Path(args.out) if args.out else Path("generated") / model.spec.name
@@ -184,11 +190,30 @@ def _extensions() -> list[Callable[[argparse._SubParsersAction], None]]:  # type
     return found
 
 
+@contextlib.contextmanager
+def _terminate_raises() -> Iterator[None]:
+    """SIGTERM raises SystemExit(143) in the main thread, as SIGINT raises KeyboardInterrupt, so
+    that a compile cleans up its staging folder (and its compiler processes) before it ends."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args))
+        with _terminate_raises():
+            return int(args.func(args))
     except SpecError as exc:
         print(f"error: {exc.one_line()}", file=sys.stderr)
         return 2

@@ -7,7 +7,6 @@ import shutil
 import subprocess
 import time
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,29 +28,65 @@ class BuildResult:
 
 def run_tool(cmd: Sequence[str | Path], cwd: Path | None = None) -> float:
     """Run one build command; its wall time in seconds, or a BuildError with its output."""
-    args = [str(a) for a in cmd]
-    start = time.perf_counter()
-    try:
-        proc = subprocess.run(args, cwd=cwd, capture_output=True, text=True, check=False)
-    except FileNotFoundError as exc:
-        raise BuildError(f"{args[0]}: not found ({exc})") from exc
-    if proc.returncode != 0:
-        output = (proc.stderr or proc.stdout).strip().splitlines()
-        shown = "\n".join(output[:40])
-        raise BuildError(f"{' '.join(args)}\nexited with {proc.returncode}:\n{shown}")
-    return time.perf_counter() - start
+    return run_tools([cmd], cwd=cwd)
 
 
 def run_tools(cmds: Sequence[Sequence[str | Path]], cwd: Path | None = None) -> float:
-    """Run independent build commands, as many at a time as there are CPUs; the wall time."""
+    """Run independent build commands, as many at a time as there are CPUs; the wall time.
+
+    The first failure is raised as a BuildError once the commands already running have ended
+    (no new ones are started). Any other exception (KeyboardInterrupt, SystemExit from SIGTERM)
+    stops the running commands (SIGTERM, then SIGKILL after 5 s) and waits for them before it
+    propagates, so that no compiler writes into a folder that is being removed.
+    """
     start = time.perf_counter()
-    if len(cmds) == 1:
-        run_tool(cmds[0], cwd=cwd)
-    else:
-        with ThreadPoolExecutor(max_workers=min(len(cmds), os.cpu_count() or 1)) as pool:
-            for job in [pool.submit(run_tool, cmd, cwd) for cmd in cmds]:
-                job.result()  # the first BuildError, after all have ended
+    pending = [[str(a) for a in cmd] for cmd in cmds]
+    jobs = max(1, min(len(pending), os.cpu_count() or 1))
+    running: list[tuple[list[str], subprocess.Popen[str]]] = []
+    failure: BuildError | None = None
+    try:
+        while pending or running:
+            while pending and len(running) < jobs:
+                args = pending.pop(0)
+                running.append((args, _start(args, cwd)))
+            args, proc = running[0]
+            stdout, stderr = proc.communicate()
+            running.pop(0)
+            if proc.returncode != 0 and failure is None:
+                failure = _failure(args, proc.returncode, stdout, stderr)
+                pending.clear()
+    except BaseException:
+        _stop([proc for _, proc in running])
+        raise
+    if failure is not None:
+        raise failure
     return time.perf_counter() - start
+
+
+def _start(args: list[str], cwd: Path | None) -> subprocess.Popen[str]:
+    try:
+        return subprocess.Popen(
+            args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+    except FileNotFoundError as exc:
+        raise BuildError(f"{args[0]}: not found ({exc})") from exc
+
+
+def _failure(args: list[str], code: int, stdout: str, stderr: str) -> BuildError:
+    shown = "\n".join((stderr or stdout).strip().splitlines()[:40])
+    return BuildError(f"{' '.join(args)}\nexited with {code}:\n{shown}")
+
+
+def _stop(procs: list[subprocess.Popen[str]]) -> None:
+    for proc in procs:
+        if proc.poll() is None:
+            proc.terminate()  # gcc removes its temporary files on SIGTERM
+    for proc in procs:
+        try:
+            proc.communicate(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
 
 
 def build(folder: Path, name: str, config: CConfig | None = None, parts: int = 1) -> BuildResult:
