@@ -9,10 +9,11 @@ concurrent compiles safe among themselves.
 
 ``out`` is checked before anything is written: a path that is a file, or has a file as a
 parent, or a folder holding files that are not a compiler output (no ``manifest.json``), is a
-:class:`~itasc_spec.errors.SpecError` and is left untouched. The staging folder is made with
-``mkdir(0o777)``, so the output gets the user's umask. SIGINT, and SIGTERM under the CLI
-(``itasc_spec.cli.main``), raise in the main thread and remove the staging folder; the swap and
-the clean-up run with both signals blocked.
+:class:`~itasc_spec.errors.SpecError` and is left untouched. A previous output is removed with
+its manifest.json last. The staging folder is made with ``mkdir(0o777)``, so the output gets
+the user's umask. SIGINT, and SIGTERM under the CLI (``itasc_spec.cli.main``), raise in the
+main thread and remove the staging folder; the swap and the clean-up run with both signals
+blocked.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import os
 import secrets
 import shutil
 import signal
+import stat
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -35,6 +37,7 @@ _AT_FDCWD = -100
 _RENAME_NOREPLACE = 1
 _RENAME_EXCHANGE = 2
 _SIGNALS = {signal.SIGINT, signal.SIGTERM}
+MANIFEST = "manifest.json"  # every backend writes one: a folder with it is a compiler output
 _VALID = "a folder that does not exist yet, an empty one, or a previous output of this compiler"
 
 
@@ -53,19 +56,49 @@ def check_out(out: str | Path) -> Path:
 
 
 def _checked(path: Path) -> Path:
-    if path.is_symlink() and path.is_dir():
+    # one system call per question: concurrent compiles swap folders at ``path`` meanwhile
+    if path.is_symlink():
+        if not path.exists():
+            raise _refuse(path, "is a broken symbolic link")
         path = Path(os.path.realpath(path))
     for parent in reversed(path.parents):
-        if parent.exists() and not parent.is_dir():
+        try:
+            is_dir = stat.S_ISDIR(os.stat(parent).st_mode)
+        except FileNotFoundError:
+            break  # nor any below it
+        if not is_dir:
             raise _refuse(path, f"its parent {parent} is a file, not a folder")
-    if path.is_symlink() and not path.exists():
-        raise _refuse(path, "is a broken symbolic link")
-    if path.exists() and not path.is_dir():
-        raise _refuse(path, "names an existing file (left as it is)")
-    ours = (path / "manifest.json").is_file()
-    if path.is_dir() and not ours and next(path.iterdir(), None) is not None:
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY)  # one folder, even if swapped now
+    except FileNotFoundError:
+        return path
+    except NotADirectoryError:
+        raise _refuse(path, "names an existing file (left as it is)") from None
+    try:
+        names = os.listdir(fd)
+    finally:
+        os.close(fd)
+    if names and MANIFEST not in names:
         raise _refuse(path, "is a folder with files that are not a compiler output")
     return path
+
+
+def _remove_output(folder: Path) -> None:
+    """``rm -r folder`` with its manifest.json last, so that a folder being removed never looks
+    like one that is not a compiler output."""
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return
+    for name in sorted(names, key=lambda n: n == MANIFEST):
+        path = folder / name
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                path.unlink()
+    with contextlib.suppress(OSError):
+        folder.rmdir()
 
 
 @contextlib.contextmanager
@@ -154,7 +187,7 @@ def _commit(tmp: Path, out: Path) -> None:
                 break
         except FileNotFoundError:
             continue  # out was removed in between: try the first case again
-        shutil.rmtree(tmp, ignore_errors=True)  # it holds the previous output now
+        _remove_output(tmp)  # it holds the previous output now
         return
     _commit_locked(tmp, out)
 
@@ -171,6 +204,6 @@ def _commit_locked(tmp: Path, out: Path) -> None:
             out.rename(old)
         tmp.rename(out)
         if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+            _remove_output(old)
     finally:
         os.close(fd)  # releases the lock
