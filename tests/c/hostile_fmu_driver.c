@@ -14,7 +14,8 @@
  * (refused, nothing changed), fmi2SetReal of q, fmi2ExitInitializationMode (refused for a
  * non-finite q), then per step fmi2SetReal of the inputs (NaN/Inf/huge/denormal elements
  * injected), fmi2DoStep of one controller period (sometimes 2..5), fmi2GetInteger of the status
- * and fmi2GetReal of everything. In between: refused communication step sizes, refused values
+ * and fmi2GetReal of everything. In between: refused communication step sizes (more than
+ * HF_MAX_STEPS periods too) and communication points (NaN, Inf, backwards, ahead), refused values
  * (out of range, fixed parameters in step mode, outputs, unknown value references), tunable
  * changes, FMU state save/restore (the same steps replayed give the same bits), fmi2Terminate.
  *
@@ -92,6 +93,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     (void)vsnprintf(text, sizeof text, message, ap); /* messages are format strings */
     va_end(ap);
     if ((int)status >= 0 && (int)status < 6) ++log_count[status];
+    if (getenv("HF_SHOW_LOG") != NULL) fprintf(stderr, "log %d: %s\n", (int)status, text);
 }
 
 static void *allocate(size_t n, size_t size) {
@@ -145,6 +147,7 @@ static long steps = 0, steps_ok = 0, steps_held = 0, steps_warned = 0, bit_count
 static long multi_steps = 0, episodes = 0, instantiations = 0, resets = 0, terminations = 0;
 static long init_warning = 0, init_refused_q = 0, set_params_ok = 0, set_params_refused = 0;
 static long refused_step_sizes = 0, refused_other = 0, tunable_changes = 0, state_replays = 0;
+static long refused_times = 0;
 static long injected_steps = 0, special_steps = 0, w_zero = 0, w_one = 0, extreme_params = 0;
 
 /* ---- helpers ----------------------------------------------------------------------------------- */
@@ -568,6 +571,7 @@ int main(int argc, char **argv) {
             }
             set_inputs(x);
             if (hd_chance(0.1) && isfinite(5.0 * period)) n = 2 + hd_int(4);
+            if (!isfinite(t + n * period)) break; /* the clock would overflow: refused */
             status = checked_do_step(t, period, n, x);
             t += n * period;
             for (j = 0; j < HD_NQ; ++j) { /* the robot follows, at most 0.02 rad a step */
@@ -579,10 +583,25 @@ int main(int argc, char **argv) {
                 static const double bad[] = {NAN, INFINITY, -INFINITY, 0.0, -0.0, -DBL_MIN};
                 double h = hd_chance(0.5) ? bad[hd_int(6)] : -period;
                 if (hd_chance(0.3) && period >= 1e-300) h = 0.5 * period; /* not whole */
-                if (hd_chance(0.2) && isfinite(2e7 * period)) h = 2e7 * period; /* too many */
+                if (hd_chance(0.2) && isfinite((HF_MAX_STEPS + 1.0) * period)) {
+                    h = (HF_MAX_STEPS + 1.0) * period; /* too many periods */
+                }
                 ++refused_step_sizes;
                 expect_refused(fmi.do_step(inst, t, h, fmi2True), "a bad step size accepted",
                                status, t);
+            }
+            if (hd_chance(0.01)) { /* a communication point that is not the FMU's time */
+                static const double bad[] = {NAN, -NAN, INFINITY, -INFINITY};
+                double tc;
+                switch (hd_int(4)) {
+                case 0: tc = bad[hd_int(4)]; break;
+                case 1: tc = t - period; break; /* backwards */
+                case 2: tc = t + period; break; /* ahead */
+                default: tc = t + (hd_chance(0.5) ? 1e-4 : -1e-4) * period; break; /* > tolerance */
+                }
+                ++refused_times;
+                expect_refused(fmi.do_step(inst, tc, period, fmi2True),
+                               "a communication point off the FMU's time accepted", status, t);
             }
             if (hd_chance(0.01)) {
                 double p[HF_N_REAL];
@@ -640,6 +659,7 @@ int main(int argc, char **argv) {
     printf("set_params_ok %ld\nset_params_refused %ld\n", set_params_ok, set_params_refused);
     printf("refused_step_sizes %ld\nrefused_other %ld\ntunable_changes %ld\n", refused_step_sizes,
            refused_other, tunable_changes);
+    printf("refused_times %ld\n", refused_times);
     printf("state_replays %ld\ninjected_steps %ld\nspecial_steps %ld\n", state_replays,
            injected_steps, special_steps);
     printf("w_zero %ld\nw_one %ld\nextreme_params %ld\n", w_zero, w_one, extreme_params);

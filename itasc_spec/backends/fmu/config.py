@@ -58,8 +58,9 @@ class FmuConfig:
     c: CConfig = field(default_factory=CConfig)
     # fmi2DoStep accepts h as n controller periods if |h - n·period| <= step_tolerance·period
     step_tolerance: float = 1e-6
-    # … and at most this many periods in one fmi2DoStep
-    max_steps_per_call: int = 10_000_000
+    # … and at most this many periods in one fmi2DoStep (1 s at 1 kHz; a few ms of work): the
+    # inputs are held over the call, so a long one runs the controller blind
+    max_steps_per_call: int = 1000
     sanitize: tuple[str, ...] = ()
     hidden_symbols: bool = True
     log_message_size: int = 512  # bytes of the wrapper's message buffer (messages are cut)

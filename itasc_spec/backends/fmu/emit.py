@@ -214,6 +214,7 @@ def render(
                 for b in variables.blocks
             ],
             "step_tolerance": config.step_tolerance,
+            "max_steps_per_call": config.max_steps_per_call,
         },
         "c": api.manifest_section(capsule.kernel, f"{name}.fmu", config.c.cflags()),
     }
