@@ -18,7 +18,10 @@ from typing import Any, Protocol
 import casadi as ca
 import numpy as np
 
+from itasc_spec.ranges import first_refusal
+
 STEP_INPUTS = ("q", "tau_ext", "y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot")
+_STATE = ("q_cmd", "chi_f_guess")
 
 
 class Controller(Protocol):
@@ -145,8 +148,23 @@ class CasadiController:
         self.set_parameters(params)
 
     def set_parameters(self, params: Mapping[str, np.ndarray]) -> None:
+        """All or nothing, with the ranges the C and FMU controllers demand
+        (:mod:`itasc_spec.ranges`): KeyError or ValueError, and nothing changed."""
+        names = [n for n in self._in if n not in STEP_INPUTS and n not in _STATE]
+        new: dict[str, np.ndarray] = {}
         for name, value in params.items():
-            self._in[name][:] = np.asarray(value, dtype=float).reshape(-1, order="F")
+            if name not in names:
+                raise KeyError(f"no parameter {name!r}; parameters: {', '.join(names)}")
+            flat = np.asarray(value, dtype=float).reshape(-1, order="F")
+            if flat.size != self._in[name].size:
+                raise ValueError(f"{name}: {flat.size} values, expected {self._in[name].size}")
+            new[name] = flat
+        refused = first_refusal({n: self._in[n] for n in names} | new)
+        if refused is not None:
+            bad, index, x, why = refused
+            raise ValueError(f"{bad}[{index}] = {x!r} refused: {why}; nothing was changed")
+        for name, flat in new.items():
+            self._in[name][:] = flat
 
     def reset(self, q0: np.ndarray, chi_guess: np.ndarray) -> None:
         self._in["q_cmd"][:] = q0

@@ -14,6 +14,7 @@ from typing import TypeVar
 import numpy as np
 
 from itasc_spec.errors import Location, SpecError
+from itasc_spec.ranges import parameter_range
 from itasc_spec.robots import BUILTIN_ROBOTS, read_urdf, resolve_urdf
 from itasc_spec.spec.names import C_KEYWORDS, CASADI_RESERVED
 from itasc_spec.spec.reader import (
@@ -24,6 +25,7 @@ from itasc_spec.spec.reader import (
     as_list,
     as_str,
     as_vector,
+    check_range,
     type_name,
 )
 from itasc_spec.spec.schema import (
@@ -84,6 +86,7 @@ def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -
         top.require("tasks", "a list of tasks"), robot, objects, default_kp, overrides or {}
     )
     solver = _solver(top.get("solver"), len(robot.joints))
+    _check_output_kp(tasks, control.period)
     _check_overrides_used(overrides or {}, tasks, path)
     digest = hashlib.sha256(text.encode("utf-8"))
     for key in sorted((overrides or {}).items()):
@@ -172,6 +175,7 @@ def _robot(node: Node, spec_dir: Path) -> RobotSpec:
     base = Pose() if base_node is None else _pose(base_node, "robot.base")
     stiff_node = m.require("joint_stiffness", f"a positive number or {n} of them [N·m/rad]")
     stiffness = as_broadcast(stiff_node, "robot.joint_stiffness", n, True, "[N·m/rad]")
+    check_range(stiff_node, "robot.joint_stiffness", stiffness, "joint_stiffness")
     nominal = (0.0,) * n
     if m.has("nominal_q"):
         nq_node = m.get("nominal_q")
@@ -210,6 +214,8 @@ def _compliance(node: Node, key: str) -> tuple[tuple[float, ...], ...]:
         for i, v in enumerate(diag):
             if v < 0:
                 raise SpecError(items[i].loc, f"{key}[{i}]", f"must be >= 0, got {v}", valid)
+        check_range(node, key, [diag[i] if i == j else 0.0 for i in range(6) for j in range(6)],
+                    "compliance", loc=node.loc)  # fmt: skip
         return tuple(tuple(diag[i] if i == j else 0.0 for j in range(6)) for i in range(6))
     if len(items) != 6:
         raise SpecError(node.loc, key, f"expected 6 rows or values, got {len(items)}", valid)
@@ -220,6 +226,7 @@ def _compliance(node: Node, key: str) -> tuple[tuple[float, ...], ...]:
         raise SpecError(node.loc, key, "matrix is not symmetric", valid)
     if float(np.linalg.eigvalsh(mat).min()) < -1e-12 * scale:
         raise SpecError(node.loc, key, "matrix is indefinite (negative eigenvalue)", valid)
+    check_range(node, key, [v for row in rows for v in row], "compliance", loc=node.loc)
     return rows
 
 
@@ -254,8 +261,10 @@ def _control(node: Node | None) -> tuple[ControlSpec, float]:
     period, kp = DEFAULT_PERIOD, DEFAULT_KP
     if (pnode := m.get("period")) is not None:
         period = as_broadcast(pnode, "control.period", 1, True, "[s]")[0]
+        check_range(pnode, "control.period", [period], "period")
     if (knode := m.get("kp")) is not None:
         kp = as_broadcast(knode, "control.kp", 1, True, "[1/s]")[0]
+        check_range(knode, "control.kp", [kp], "kp", period)
     return ControlSpec(period), kp
 
 
@@ -267,6 +276,7 @@ def _solver(node: Node | None, n: int) -> SolverSpec:
     m = Mapping(node, "solver", ("joint_weights", "damping", "closure_iterations"))
     if (wnode := m.get("joint_weights")) is not None:
         weights = as_broadcast(wnode, "solver.joint_weights", n, True, "")
+        check_range(wnode, "solver.joint_weights", weights, "joint_weights")
     if m.has("damping"):
         dnode = m.get("damping")
         assert dnode is not None
@@ -275,6 +285,7 @@ def _solver(node: Node | None, n: int) -> SolverSpec:
             raise SpecError(
                 dnode.loc, "solver.damping", f"must be >= 0, got {damping}", "a number >= 0"
             )
+        check_range(dnode, "solver.damping", [damping], "damping")
     if m.has("closure_iterations"):
         inode = m.get("closure_iterations")
         assert inode is not None
@@ -510,8 +521,25 @@ def _outputs(
         cw = 1.0
         if (cw_node := m.get("conflict_weight")) is not None:
             cw = as_broadcast(cw_node, f"{sub}.conflict_weight", 1, True, "")[0]
+            check_range(cw_node, f"{sub}.conflict_weight", [cw], "conflict_weights")
         out.append(OutputSpec(task, coord, joint, mode, weight, kp, cw, item.loc))
     return tuple(out)
+
+
+def _check_output_kp(tasks: tuple[TaskSpec, ...], period: float) -> None:
+    """An output's own kp against the controller's range, kp · period <= 1 (control.kp is
+    checked where it is read)."""
+    rng = parameter_range("kp")
+    for ti, task in enumerate(tasks):
+        for j, out in enumerate(task.outputs):
+            if not rng.accepts(out.kp, 0, period):
+                raise SpecError(
+                    out.loc,
+                    f"tasks[{ti}].outputs[{j}].kp",
+                    f"{out.kp:g} is out of the controller's range",
+                    f"{rng.text('kp')} (here, with period = {period:g} s: kp <= "
+                    f"{rng.hi / period:g})",
+                )
 
 
 def _choice(

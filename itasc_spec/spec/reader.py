@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 from itasc_spec.errors import Location, SpecError
+from itasc_spec.ranges import parameter_range
 from itasc_spec.spec.yaml_source import Node
 
 
@@ -119,3 +120,28 @@ def as_broadcast(node: Node, key: str, size: int, positive: bool, unit: str) -> 
                 loc = node.loc if not isinstance(node.value, list) else node.value[i].loc
                 raise SpecError(loc, sub, f"must be > 0, got {v}", valid)
     return values
+
+
+def check_range(
+    node: Node,
+    key: str,
+    values: Sequence[float],
+    name: str,
+    period: float = 1.0,
+    loc: Location | None = None,
+) -> None:
+    """Every one of ``values`` (read from ``node``: one number or a list) within the controller's
+    range of run-time parameter ``name`` (:mod:`itasc_spec.ranges`; ``period`` for kp), else a
+    SpecError at the element. Element ``i`` of a 6×6 compliance is index ``i`` of ``values``
+    (row-major, it is symmetric); ``loc`` overrides where the error points."""
+    rng = parameter_range(name)
+    for i, v in enumerate(values):
+        if rng.accepts(v, i, period):
+            continue
+        listed = isinstance(node.value, list) and len(node.value) == len(values)
+        sub = f"{key}[{i}]" if listed else key
+        where = loc or (node.value[i].loc if listed else node.loc)
+        valid = rng.text(name)
+        if rng.per_period:
+            valid += f" (here, with period = {period:g} s: {name} <= {rng.hi / period:g})"
+        raise SpecError(where, sub, f"{v:g} is out of the controller's range", valid)

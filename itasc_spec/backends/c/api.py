@@ -21,6 +21,7 @@ import numpy as np
 from itasc_spec.backends.c.checks import EXTRA_OUTPUTS
 from itasc_spec.backends.c.config import HOLDS, CConfig, Status
 from itasc_spec.backends.c.kernel import Kernel
+from itasc_spec.ranges import parameter_range
 from itasc_spec.spec.names import C_KEYWORDS
 
 INPUT_SIGNALS = ("q", "tau_ext", "y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot")
@@ -28,25 +29,19 @@ STATE_SIGNALS = {"q_cmd": "q_cmd", "chi_f_guess": "chi_f"}  # step input → con
 OUTPUT_FIELDS = {"q_cmd_next": "q_cmd"}  # step output → NAME_outputs field, if renamed
 REQUIRED_IN = ("q", "q_cmd", "chi_f_guess", "joint_weights")
 REQUIRED_OUT = ("q_cmd_next", "qdot_d", "ydot_d", "chi_f", "closure_residual", "J_vkc", "A")
-# Range a parameter must lie in for set_params to accept it (all must be finite).
-PARAM_RANGE = {
-    "w": "unit",
-    "kp": "nonneg",
-    "conflict_weights": "pos",
-    "joint_stiffness": "pos",
-    "joint_weights": "pos",
-    "damping": "nonneg",
-    "period": "pos",
-}
 
 
-def param_range(signal: str) -> str:
-    """The range ``set_params`` demands of a parameter: unit, nonneg, pos, finite, or for an
-    object's 6×6 compliance ``compliance`` (finite, diagonal >= 0; symmetry and positive
-    semi-definiteness are the spec loader's to check, once)."""
-    if signal.startswith("compliance_"):
-        return "compliance"
-    return PARAM_RANGE.get(signal, "finite")
+def param_check(signal: str) -> tuple[str, str]:
+    """The C condition (on ``x``, and ``p->period`` for kp) that element ``i`` of parameter
+    ``signal`` must meet, and the range in words (:mod:`itasc_spec.ranges`). Every condition
+    is false for NaN and +-Inf: the ranges are finite."""
+    r = parameter_range(signal)
+    lo, hi = c_double(r.lo), c_double(r.hi)
+    low = f"x > {lo}" if r.lo_open else f"x >= {lo}"
+    if r.symmetric_off_diagonal:
+        low = f"(i % 6 == i / 6 ? x >= {lo} : x >= {c_double(-r.hi)})"
+    high = f"x * p->period <= {hi}" if r.per_period else f"x <= {hi}"
+    return f"{low} && {high}", r.text(signal)
 
 
 _DIMS: dict[str, tuple[str, ...]] = {  # signal → its array size in the header's macros
@@ -79,7 +74,9 @@ class Field:
     size_expr: str  # the array size as written in the header, e.g. "CYL_NY * CYL_NY"
     scalar: bool  # declared as a plain double
     comment: str
-    check: str = "finite"  # for parameters: finite, unit, nonneg, pos, compliance
+    check: str = ""  # for parameters: the C condition on x its elements must meet
+    refusal: str = ""  # … and that range in words
+    first: int = 0  # for parameters: index of its first double in NAME_params
 
     @property
     def ref(self) -> str:
@@ -112,6 +109,8 @@ class CApi:
     defaults: dict[str, tuple[str, ...]]  # parameter → C literals (column-major)
     warm_start: tuple[str, ...]
     qdot_max: tuple[str, ...]  # C literals per joint [rad/s|m/s], HUGE_VAL: no limit
+    qdot_implausible: tuple[str, ...]  # |qdot_d| beyond these is held [rad/s|m/s]
+    implausible_text: str  # how they were set
     q_min: tuple[str, ...]  # position limits per joint [rad|m], ∓HUGE_VAL: none
     q_max: tuple[str, ...]
     status: tuple[tuple[str, int, str], ...]  # macro suffix, value, meaning
@@ -137,6 +136,7 @@ class CApi:
             "extra_outputs": list(EXTRA_OUTPUTS),
             "status": {name: value for name, value, _ in self.status},
             "holds": self.holds,
+            "qdot_implausible": [float(v) for v in self.qdot_implausible],
             "work": {
                 "sz_arg": kernel.sz_arg,
                 "sz_res": kernel.sz_res,
@@ -221,12 +221,17 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
             raise ValueError(f"step signal {name} has shape {shape}, expected {dims}")
         return " * ".join(f"{up}_{d}" if d in dim_value else d for d in dims)
 
-    def field(c_name: str, signal: str, shape: tuple[int, int], scalar: bool) -> Field:
+    def field(
+        c_name: str, signal: str, shape: tuple[int, int], scalar: bool, first: int = -1
+    ) -> Field:
         info = signals.get(signal, {})
         desc = info.get("description", signal)
         unit = info.get("unit", "")
         layout = "" if shape[1] == 1 else f", {shape[0]}x{shape[1]} column-major"
         comment = f"{desc} [{unit}]{layout}" if unit else f"{desc}{layout}"
+        check, refusal = param_check(signal) if first >= 0 else ("", "")
+        if refusal:
+            comment += f"; {refusal}"
         expr = size_expr(signal, shape)
         return Field(
             c_name,
@@ -235,10 +240,14 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
             expr,
             scalar,
             ascii_text(comment),
-            param_range(signal),
+            check,
+            ascii_text(refusal),
+            max(first, 0),
         )
 
-    inputs, params, outputs = [], [], []
+    inputs: list[Field] = []
+    params: list[Field] = []
+    outputs: list[Field] = []
     arg: list[str] = []
     for i, name in enumerate(names_in):
         shape = (f.size1_in(i), f.size2_in(i))
@@ -248,7 +257,8 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         elif name in STATE_SIGNALS:
             arg.append(f"c->{STATE_SIGNALS[name]}")
         else:
-            p = field(name, name, shape, shape == (1, 1))
+            first = sum(f.size for f in params)
+            p = field(name, name, shape, shape == (1, 1), first)
             params.append(p)
             arg.append(f"{p.ref}c->params.{name}")
     res: list[str] = []
@@ -299,6 +309,8 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         Status.INVALID_PARAMS: "parameters refused: non-finite or out of range",
         Status.VELOCITY_LIMIT: "a |qdot_d| above its joint's NAME_QDOT_MAX (the step is taken)",
         Status.JOINT_LIMIT: "a q_cmd outside NAME_Q_MIN .. NAME_Q_MAX (the step is taken)",
+        Status.IMPLAUSIBLE_RESULT: "a |qdot_d| above NAME_QDOT_IMPLAUSIBLE (held)",
+        Status.NOT_INITIALISED: "NAME_init has not accepted this controller (refused)",
     }
     status = tuple(
         (s.name or "", int(s.value), meanings[s].replace("NAME", up))
@@ -327,6 +339,16 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         defaults=defaults,
         warm_start=warm,
         qdot_max=_limits(joints, "velocity", "HUGE_VAL"),
+        qdot_implausible=tuple(
+            c_double(
+                config.implausible_qdot
+                if j["velocity"] is None
+                else config.implausible_factor * j["velocity"]
+            )
+            for j in joints
+        ),
+        implausible_text=f"{config.implausible_factor:g} x the velocity limit; "
+        f"{config.implausible_qdot:g} for a joint without one",
         q_min=_limits(joints, "lower", "-HUGE_VAL"),
         q_max=_limits(joints, "upper", "HUGE_VAL"),
         status=status,

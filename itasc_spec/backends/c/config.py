@@ -36,6 +36,7 @@ class Status(enum.IntFlag):
     A step with any of the :data:`HOLDS` bits is held: it outputs the held q_cmd and zero
     velocity and leaves the controller's state as it was. ``SINGULAR_JF``, ``SINGULAR_A``,
     ``VELOCITY_LIMIT`` and ``JOINT_LIMIT`` alone are warnings about a step that was taken.
+    A step refused with ``NOT_INITIALISED`` has no state to hold: it outputs q_cmd = q.
     """
 
     OK = 0
@@ -47,10 +48,19 @@ class Status(enum.IntFlag):
     INVALID_PARAMS = 32  # set_params/init refused: non-finite or out of range parameters
     VELOCITY_LIMIT = 64  # a taken step's |qdot_d| exceeds a joint's velocity limit (a warning)
     JOINT_LIMIT = 128  # a taken step's q_cmd is outside a joint's position limits (a warning)
+    # 256, 512: kept for issue 11's SATURATED and TASK_SCALED
+    IMPLAUSIBLE_RESULT = 1024  # a |qdot_d| beyond what any limit allows (held)
+    NOT_INITIALISED = 2048  # step or set_params on a controller NAME_init did not accept
 
 
 # A step with one of these bits is held (NAME_HOLDS in the header).
-HOLDS = Status.NONFINITE_INPUT | Status.CLOSURE_NOT_CONVERGED | Status.NONFINITE_RESULT
+HOLDS = (
+    Status.NONFINITE_INPUT
+    | Status.CLOSURE_NOT_CONVERGED
+    | Status.NONFINITE_RESULT
+    | Status.IMPLAUSIBLE_RESULT
+    | Status.NOT_INITIALISED
+)
 
 
 @dataclass(frozen=True)
@@ -68,6 +78,11 @@ class CConfig:
     closure_tol: float = 1e-6  # [m|rad] residual above which CLOSURE_NOT_CONVERGED is set
     jf_ratio_tol: float = 1e-3  # Hadamard ratio |det J| / Π‖J_:,i‖ below which J_f is singular
     a_ratio_tol: float = 1e-3  # the same for the rows of A W_q^-1/2 (sqrt(det G / Π G_ii))
+    # A step whose |qdot_d,i| exceeds this many times joint i's velocity limit (or, for a joint
+    # without one, implausible_qdot [rad/s|m/s]) is beyond what any limit allows: it is held
+    # (IMPLAUSIBLE_RESULT), so one absurd sample cannot move q_cmd, and the state, for good.
+    implausible_factor: float = 10.0
+    implausible_qdot: float = 100.0
     # Kernels longer than 1.5 × this many instructions are cut into pieces of about this size,
     # each compiled as its own unit, in parallel (0: one piece). gcc's time grows faster than a
     # function's length, so this also lowers the total compile time.

@@ -17,6 +17,7 @@ import ctypes
 import json
 import shutil
 import tempfile
+import threading
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -119,41 +120,47 @@ class CLibrary:
         self._step.argtypes = [ctrl_p, ctypes.POINTER(self.Inputs), ctypes.POINTER(self.Outputs)]
         self._eval = self.lib[f"{p}_eval"]
         self._eval.argtypes = [ctrl_p, ctypes.POINTER(_DOUBLE_P), ctypes.POINTER(_DOUBLE_P)]
+        self._params_refusal = self.lib[f"{p}_params_refusal"]
+        self._params_refusal.argtypes = [params_p, ctypes.POINTER(ctypes.c_char_p)]
+        self._params_refusal.restype = ctypes.c_int
         self._defaults = self.lib[f"{p}_default_params"]
         self._defaults.restype = self.Params
         fns = (self._init, self._set_params, self._set_state, self._close_loop, self._step)
         for fn in (*fns, self._eval):
             fn.restype = ctypes.c_int
 
-        # the stateless call: one buffer per step-Function input/output, wired once
+        # the stateless call: one buffer per step-Function input/output, wired once per thread
         self.inputs: list[tuple[str, tuple[int, int]]] = [
             (s["name"], (int(s["shape"][0]), int(s["shape"][1]))) for s in self.manifest["inputs"]
         ]
         self.outputs: list[tuple[str, tuple[int, int]]] = [
             (s["name"], (int(s["shape"][0]), int(s["shape"][1]))) for s in self.manifest["outputs"]
         ]
-        self._in_buf = [np.zeros(r * k) for _, (r, k) in self.inputs]
-        self._out_buf = [np.zeros(r * k) for _, (r, k) in self.outputs]
-        self._arg = (_DOUBLE_P * len(self._in_buf))(
-            *[b.ctypes.data_as(_DOUBLE_P) for b in self._in_buf]
-        )
-        self._res = (_DOUBLE_P * len(self._out_buf))(
-            *[b.ctypes.data_as(_DOUBLE_P) for b in self._out_buf]
-        )
         self._index = {name: i for i, (name, _) in enumerate(self.inputs)}
-        self._work = self._controller_memory()
+        self._local = threading.local()
 
     def _controller_memory(self) -> ctypes.Array[ctypes.c_double]:
         return (ctypes.c_double * (self.controller_size // 8 + 1))()
 
+    def _buffers(self) -> _CallBuffers:
+        """This thread's buffers of the stateless call (made on its first call)."""
+        buffers: _CallBuffers | None = getattr(self._local, "buffers", None)
+        if buffers is None:
+            buffers = self._local.buffers = _CallBuffers(self)
+        return buffers
+
     def __call__(self, **inputs: Any) -> dict[str, np.ndarray]:
-        """The step Function: named inputs → named outputs (the Function's shapes)."""
+        """The step Function: named inputs → named outputs (the Function's shapes).
+
+        Thread-safe: each thread has its own buffers and work memory (threading.local; as
+        cheap as one shared set, where a lock costs ~0.7 µs and buffers per call ~100 µs)."""
         for name in inputs:
             if name not in self._index:
                 valid = ", ".join(self._index)
                 raise KeyError(f"{self.name} has no input {name!r}; inputs: {valid}")
+        b = self._buffers()
         for i, (name, shape) in enumerate(self.inputs):
-            buf = self._in_buf[i]
+            buf = b.inputs[i]
             if name not in inputs:
                 buf[:] = 0.0
                 continue
@@ -161,11 +168,18 @@ class CLibrary:
             if value.size != buf.size or (value.ndim == 2 and value.shape != shape):
                 raise ValueError(f"input {name}: shape {value.shape}, expected {shape}")
             buf[:] = value.reshape(shape).ravel(order="F") if value.ndim == 2 else value.ravel()
-        self._eval(self._work, self._arg, self._res)
+        self._eval(b.work, b.arg, b.res)
         return {
-            name: self._out_buf[i].reshape(shape, order="F").copy()
+            name: b.outputs[i].reshape(shape, order="F").copy()
             for i, (name, shape) in enumerate(self.outputs)
         }
+
+    def _refusal_index(self, params: ctypes.Structure) -> tuple[int, str]:
+        """``NAME_params_refusal``: the index of the first double out of range (-1: none) and
+        the range's text."""
+        why = ctypes.c_char_p()
+        index = int(self._params_refusal(ctypes.byref(params), ctypes.byref(why)))
+        return index, (why.value or b"").decode("ascii")
 
     def default_params(self) -> dict[str, np.ndarray]:
         """``NAME_default_params()`` by step-Function input name (matrices in their shape)."""
@@ -173,6 +187,22 @@ class CLibrary:
 
     def controller(self, params: Mapping[str, Any] | None = None) -> CController:
         return CController(self, params)
+
+
+class _CallBuffers:
+    """One thread's buffers of the stateless call: inputs, outputs, the pointer arrays to them
+    and the controller memory NAME_eval works in."""
+
+    def __init__(self, lib: CLibrary) -> None:
+        self.inputs = [np.zeros(r * k) for _, (r, k) in lib.inputs]
+        self.outputs = [np.zeros(r * k) for _, (r, k) in lib.outputs]
+        self.arg = (_DOUBLE_P * len(self.inputs))(
+            *[b.ctypes.data_as(_DOUBLE_P) for b in self.inputs]
+        )
+        self.res = (_DOUBLE_P * len(self.outputs))(
+            *[b.ctypes.data_as(_DOUBLE_P) for b in self.outputs]
+        )
+        self.work = lib._controller_memory()
 
 
 def _params_dict(struct: ctypes.Structure, lib: CLibrary) -> dict[str, np.ndarray]:
@@ -206,30 +236,53 @@ class CController:
         for f in c["outputs"]:  # the kernel's extra outputs (jf_ratio, a_ratio): columns
             self._shapes.setdefault(f["signal"], (int(f["size"]), 1))
         self.status = Status.OK
-        if params:
-            self._update_params(params)
-        self.init(np.asarray(lib.manifest["nominal_q"], dtype=float))
+        self.init(np.asarray(lib.manifest["nominal_q"], dtype=float), params)
 
     # --- the C API -----------------------------------------------------------------------------
 
     def init(self, q0: Any, params: Mapping[str, Any] | None = None) -> Status:
-        """``NAME_init``: parameters, q_cmd = q0, loop closed from the spec's warm start."""
-        if params:
-            self._update_params(params)
+        """``NAME_init``: parameters (the current ones updated by ``params``), q_cmd = q0, the
+        loop closed from the spec's warm start; also the one way to change the period.
+
+        Returns the status (``CLOSURE_NOT_CONVERGED``: steps are held until an init at another
+        q0 succeeds). A refusal (a parameter out of range, q0 not finite) raises ValueError
+        naming the value and its range, and changes nothing, in C nor here."""
+        candidate = self._updated(params or {})
         q = np.ascontiguousarray(q0, dtype=float).ravel()
         self._check_size("q0", q, len(self._in_views["q"]))
-        status = self.lib._init(self._mem, ctypes.byref(self._params), q.ctypes.data_as(_DOUBLE_P))
-        self.status = Status(status)
+        status = Status(
+            self.lib._init(self._mem, ctypes.byref(candidate), q.ctypes.data_as(_DOUBLE_P))
+        )
+        if status & Status.INVALID_PARAMS:
+            raise ValueError(f"{self.lib.name}_init refused {self._refusal(candidate)}")
+        if status & Status.NONFINITE_INPUT:
+            bad = [f"q0[{i}] = {float(v)!r}" for i, v in enumerate(q) if not np.isfinite(v)]
+            raise ValueError(
+                f"{self.lib.name}_init refused {', '.join(bad)}: q0 must be finite; "
+                "nothing was changed"
+            )
+        self._params = candidate
+        self.status = status
         return self.status
 
     def set_params(self, params: Mapping[str, Any]) -> Status:
-        """``NAME_set_params`` with the current parameters updated by ``params`` (by name)."""
-        saved = type(self._params).from_buffer_copy(self._params)
-        self._update_params(params)
-        status = Status(self.lib._set_params(self._mem, ctypes.byref(self._params)))
+        """``NAME_set_params`` with the current parameters updated by ``params`` (by name): all
+        or nothing. An unknown name, a wrong size, a value out of its range or another period
+        (fixed by :meth:`init`) raises (KeyError, ValueError) and changes nothing."""
+        candidate = self._updated(params)
+        status = Status(self.lib._set_params(self._mem, ctypes.byref(candidate)))
         if status != Status.OK:
-            self._params = saved
-            raise ValueError(f"{self.lib.name}_set_params refused {sorted(params)}: {status!r}")
+            if (
+                self.lib._refusal_index(candidate)[0] < 0
+                and candidate.period != self._params.period
+            ):
+                raise ValueError(
+                    f"{self.lib.name}_set_params refused period = {candidate.period!r}: the "
+                    f"period is fixed by init ({self._params.period!r} s); change it with "
+                    "init(q0, params); nothing was changed"
+                )
+            raise ValueError(f"{self.lib.name}_set_params refused {self._refusal(candidate)}")
+        self._params = candidate
         return status
 
     def set_state(self, q_cmd: Any, chi_f: Any) -> Status:
@@ -323,7 +376,10 @@ class CController:
         self.lib._get_state(self._mem, *args)
         return q_cmd if name == "q_cmd" else chi_f
 
-    def _update_params(self, params: Mapping[str, Any]) -> None:
+    def _updated(self, params: Mapping[str, Any]) -> ctypes.Structure:
+        """A copy of the current parameters updated by ``params``; KeyError or ValueError for
+        an unknown name or a wrong size (before anything is changed)."""
+        candidate = type(self._params).from_buffer_copy(self._params)
         for name, value in params.items():
             f = self._param_fields.get(name)
             if f is None:
@@ -331,12 +387,29 @@ class CController:
                 raise KeyError(f"{self.lib.name} has no parameter {name!r}; parameters: {valid}")
             arr = np.asarray(value, dtype=float)
             shape = self._shapes[name]
-            flat = arr.reshape(shape).ravel(order="F") if arr.ndim == 2 else arr.ravel()
+            if arr.ndim == 2 and arr.shape != shape:
+                raise ValueError(f"{name}: shape {arr.shape}, expected {shape}")
+            flat = arr.ravel(order="F") if arr.ndim == 2 else arr.ravel()
             self._check_size(name, flat, int(f["size"]))
             if f["scalar"]:
-                setattr(self._params, f["name"], float(flat[0]))
+                setattr(candidate, f["name"], float(flat[0]))
             else:
-                _view(self._params, f["name"])[:] = flat
+                _view(candidate, f["name"])[:] = flat
+        return candidate
+
+    def _refusal(self, params: ctypes.Structure) -> str:
+        """Which value of ``params`` is out of range and why, from ``NAME_params_refusal``."""
+        index, why = self.lib._refusal_index(params)
+        for f in self.lib.manifest["c"]["params"]:
+            size = int(f["size"])
+            if 0 <= index < size:
+                shape = self._shapes[f["signal"]]
+                value = float(np.array(_view(params, f["name"]))[index])
+                at = f"[{index % shape[0]}, {index // shape[0]}]" if shape[1] > 1 else ""
+                at = at or ("" if f["scalar"] else f"[{index}]")
+                return f"{f['signal']}{at} = {value!r}: {why}; nothing was changed"
+            index -= size
+        return "the parameters; nothing was changed"
 
     @staticmethod
     def _check_size(name: str, value: np.ndarray, size: int) -> None:

@@ -236,8 +236,9 @@ class FmuController:
         if self._initialized:
             self._call("fmi2Reset")
             self._initialized = False
-        for name, flat in self._params.items():
-            self._set(self.parameters[name], flat)
+        if self._params:  # one call: kp is checked against the period set with it
+            vrs = [vr for name in self._params for vr in self.parameters[name].vrs]
+            self._set_vrs(vrs, np.concatenate(list(self._params.values())), "fmi2SetReal")
         self._call("fmi2SetupExperiment", 0, 0.0, self._start, 0, 0.0)
         self._call("fmi2EnterInitializationMode")
         self._initialized = True
@@ -247,23 +248,32 @@ class FmuController:
 
     def set_parameters(self, params: Mapping[str, Any]) -> None:
         """Tunable parameters by step-Function name; refused values raise ValueError with the
-        FMU's reason and change nothing (``period`` is fixed once initialised)."""
+        FMU's reason and change nothing (``period`` is fixed once initialised). All or nothing:
+        the values go to the FMU in one ``fmi2SetReal``, which checks them all first."""
+        flats: dict[str, np.ndarray] = {}
         for name, value in params.items():
             block = self.parameters.get(name)
             if block is None:
                 valid = ", ".join(self.parameters)
                 raise KeyError(f"the FMU has no parameter {name!r}; parameters: {valid}")
             arr = np.asarray(value, dtype=float)
-            flat = arr.reshape(block.shape).ravel(order="F") if arr.ndim == 2 else arr.ravel()
+            if arr.ndim == 2 and arr.shape != block.shape:
+                raise ValueError(f"{name}: shape {arr.shape}, expected {block.shape}")
+            flat = arr.ravel(order="F") if arr.ndim == 2 else arr.ravel()
             if flat.size != len(block.vrs):
                 raise ValueError(f"{name}: {flat.size} values, expected {len(block.vrs)}")
-            try:
-                self._set(block, flat)
-            except FmuError as exc:
-                raise ValueError(str(exc)) from exc
-            self._params[name] = flat.copy()
-            if name == "period":
-                self.period = float(flat[0])
+            flats[name] = flat.copy()
+        if not flats:
+            return
+        vrs = [vr for name in flats for vr in self.parameters[name].vrs]
+        values = np.concatenate(list(flats.values()))
+        try:
+            self._set_vrs(vrs, values, f"fmi2SetReal({', '.join(flats)})")
+        except FmuError as exc:
+            raise ValueError(str(exc)) from exc
+        self._params.update(flats)
+        if "period" in flats:
+            self.period = float(flats["period"][0])
 
     def step(
         self,
@@ -362,11 +372,13 @@ class FmuController:
     # --- internals ------------------------------------------------------------------------------
 
     def _set(self, block: FmuBlock, flat: np.ndarray) -> None:
-        values = (ctypes.c_double * len(block.vrs))(*np.asarray(flat, dtype=float).tolist())
-        vrs = _vr_array(block.vrs)
-        status = self._set_real(self.slave.component, vrs, len(block.vrs), values)
+        self._set_vrs(list(block.vrs), flat, f"fmi2SetReal({block.name})")
+
+    def _set_vrs(self, vrs: list[int], flat: np.ndarray, call: str) -> None:
+        values = (ctypes.c_double * len(vrs))(*np.asarray(flat, dtype=float).tolist())
+        status = self._set_real(self.slave.component, _vr_array(vrs), len(vrs), values)
         if status > _WARNING:
-            raise FmuError(self._reason(f"fmi2SetReal({block.name})"))
+            raise FmuError(self._reason(call))
 
     def _call(self, name: str, *args: Any) -> int:
         status = int(self._other[name](self.slave.component, *args))
