@@ -36,9 +36,9 @@ import pytest
 
 import itasc_spec
 from itasc_spec.backends.c import CConfig, emit_and_build
-from itasc_spec.backends.c.api import param_range
 from itasc_spec.backends.c.build import build_executable, run_tool
 from itasc_spec.model import Model
+from itasc_spec.ranges import parameter_range
 from tests.c_support import (
     SANITIZE_FLAGS,
     VALGRIND_FLAGS,
@@ -71,6 +71,7 @@ STEP_KINDS = (
     "nonfinite_result",
     "velocity_limit",
     "joint_limit",
+    "implausible_result",
 )
 OTHER_KINDS = (
     "set_params_ok",
@@ -84,17 +85,29 @@ OTHER_KINDS = (
     "injected_steps",
     "huge_steps",
     "special_steps",
+    "set_params_period",
+    "uninit_steps",
+    "uninit_refusals",
 )
 # -O0 under the sanitizers (every access instrumented; compiling is the larger cost), -O1 -g for
 # valgrind (its cost is the run)
 OPTIMIZE = {True: ("-O0",), False: ("-O1", "-g")}
-CHECK = {
-    "unit": "HD_UNIT",
-    "nonneg": "HD_NONNEG",
-    "pos": "HD_POS",
-    "finite": "HD_FINITE",
-    "compliance": "HD_COMPLIANCE",
-}
+ANY_RANGE = "{0.0, 0.0, HD_R_ANY}"
+
+
+def c_range(signal: str) -> str:
+    """The hd_interval initialiser of a parameter's range (itasc_spec/ranges.py)."""
+    r = parameter_range(signal)
+    flags = [
+        flag
+        for flag, on in (
+            ("HD_R_OPEN", r.lo_open),
+            ("HD_R_PER_PERIOD", r.per_period),
+            ("HD_R_COMPLIANCE", r.symmetric_off_diagonal),
+        )
+        if on
+    ]
+    return f"{{{r.lo!r}, {r.hi!r}, {' | '.join(flags) or '0'}}}"
 
 
 @dataclass
@@ -169,7 +182,8 @@ def _c_array(values: np.ndarray) -> str:
 def shared_tables(manifest: dict) -> str:
     """What both drivers read from the manifest, after the HD_<status> macros: the status bits
     with their names (STATUS_BITS, STATUS_NAMES, N_BITS, HD_ALL_BITS) and the joints' velocity
-    and position limits (HD_QDOT_MAX, HD_Q_MIN, HD_Q_MAX; ±HUGE_VAL where there is none)."""
+    and position limits (HD_QDOT_MAX, HD_Q_MIN, HD_Q_MAX; ±HUGE_VAL where there is none), and
+    the |qdot_d| beyond which a step is held (HD_QDOT_IMPLAUSIBLE)."""
     bits = [name for name, value in manifest["c"]["status"].items() if value]
     names = ", ".join(f'"{name.lower()}"' for name in bits)
 
@@ -178,8 +192,10 @@ def shared_tables(manifest: dict) -> str:
         values = ", ".join(none if v is None else repr(float(v)) for v in limits)
         return f"static const double {name}[] = {{{values}}};"
 
+    implausible = ", ".join(repr(float(v)) for v in manifest["c"]["qdot_implausible"])
     return "\n".join(
         [
+            f"static const double HD_QDOT_IMPLAUSIBLE[] = {{{implausible}}};",
             f"static const int STATUS_BITS[] = {{{', '.join(f'HD_{b}' for b in bits)}}};",
             f"static const char *const STATUS_NAMES[] = {{{names}}};",
             "#define N_BITS ((int)(sizeof STATUS_BITS / sizeof STATUS_BITS[0]))",
@@ -221,7 +237,7 @@ def layout_header(capsule: Capsule, manifest: dict) -> str:
     def table(name: str, struct: str, fields: list[dict], checked: bool) -> None:
         lines.append(f"static const hd_field {name}[] = {{")
         for f in fields:
-            check = CHECK[param_range(f["signal"])] if checked else "HD_FINITE"
+            check = c_range(f["signal"]) if checked else ANY_RANGE
             offset = f"offsetof({p}_{struct}, {f['name']})"
             lines.append(f'    {{"{f["name"]}", {offset}, {int(f["size"])}, {check}}},')
         lines.append("};")
@@ -373,7 +389,7 @@ class Fmu:
 
 def fmu_checks(block: dict) -> str:
     """The range fmi2SetReal demands of a parameter: the capsule's."""
-    return CHECK[param_range(block["signal"])]
+    return c_range(block["signal"])
 
 
 def fmu_layout_header(fmu: Fmu, manifest: dict) -> str:
@@ -400,7 +416,7 @@ def fmu_layout_header(fmu: Fmu, manifest: dict) -> str:
         kind = FMU_KIND.get(b["causality"])
         if kind is None:
             kind = "HF_FIXED" if b["variability"] == "fixed" else "HF_TUNABLE"
-        check = fmu_checks(b) if b["causality"] == "parameter" else "HD_FINITE"
+        check = fmu_checks(b) if b["causality"] == "parameter" else ANY_RANGE
         rows, cols = b["shape"]
         lines.append(
             f'    {{"{b["name"]}", {b["first_value_reference"]}u, {rows * cols}, {rows}, '

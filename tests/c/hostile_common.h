@@ -87,19 +87,81 @@ static int hd_all_zero(const double *x, int n) {
 }
 
 /* ---- parameters: the ranges set_params demands, and values in and out of them ------------- */
-#define HD_FINITE 0     /* any finite */
-#define HD_UNIT 1       /* [0, 1] */
-#define HD_NONNEG 2     /* >= 0 */
-#define HD_POS 3        /* > 0 */
-#define HD_COMPLIANCE 4 /* finite, diagonal >= 0 (a 6x6 compliance, column-major) */
+/* A parameter's range, from itasc_spec/ranges.py via the layout header: every element finite in
+ * [lo, hi]; HD_R_OPEN: lo itself refused; HD_R_PER_PERIOD: hi bounds x * period (kp);
+ * HD_R_COMPLIANCE: a 6x6 (column-major) whose elements off the diagonal lie in [-hi, hi];
+ * HD_R_ANY: not a parameter, any finite value. */
+#define HD_R_OPEN 1
+#define HD_R_PER_PERIOD 2
+#define HD_R_COMPLIANCE 4
+#define HD_R_ANY 8
 
-static int value_valid(double x, int check) {
+typedef struct {
+    double lo, hi;
+    int flags;
+} hd_interval;
+
+static double range_lo(const hd_interval *r, int k) {
+    return (r->flags & HD_R_COMPLIANCE) && k % 6 != k / 6 ? -r->hi : r->lo;
+}
+
+static double range_hi(const hd_interval *r, double period) {
+    return (r->flags & HD_R_PER_PERIOD) ? r->hi / period : r->hi;
+}
+
+/* would element k (column-major) of a parameter with range r take x (with this period)? */
+static int value_valid(double x, const hd_interval *r, int k, double period) {
     if (!isfinite(x)) return 0;
-    switch (check) {
-    case HD_UNIT: return x >= 0.0 && x <= 1.0;
-    case HD_NONNEG: return x >= 0.0;
-    case HD_POS: return x > 0.0;
-    default: return 1; /* HD_COMPLIANCE: the diagonal is checked by compliance_valid */
+    if (r->flags & HD_R_ANY) return 1;
+    if (x < range_lo(r, k) || ((r->flags & HD_R_OPEN) && x == r->lo)) return 0;
+    return (r->flags & HD_R_PER_PERIOD) ? x * period <= r->hi : x <= r->hi;
+}
+
+/* an in-range value near d (the spec's) for element k, log-uniform around it */
+static double valid_value(double d, const hd_interval *r, int k, double period) {
+    double lo = range_lo(r, k), hi = range_hi(r, period), x;
+    if (r->flags & HD_R_ANY) return d + 1e-4 * hd_normal();
+    if (lo == 0.0 && hi == 1.0 && !(r->flags & HD_R_COMPLIANCE)) { /* a mode weight */
+        switch (hd_int(3)) {
+        case 0: return 0.0;
+        case 1: return 1.0;
+        default: return hd_uniform();
+        }
+    }
+    if (lo <= 0.0 && hd_chance(0.2)) return 0.0 >= lo && !(r->flags & HD_R_OPEN) ? 0.0 : hi;
+    x = (d > 0.0 ? d : (hi < 1.0 ? hi : 1.0)) * exp(0.7 * hd_normal());
+    if (x > hi) x = hi * hd_range(0.5, 1.0);
+    if (x < lo || ((r->flags & HD_R_OPEN) && x <= lo)) x = lo > 0.0 ? lo * hd_range(1.0, 2.0) : hi;
+    return x;
+}
+
+/* an extreme but in-range value: an end of the range or next to it */
+static double extreme_value(const hd_interval *r, int k, double period) {
+    double lo = range_lo(r, k), hi = range_hi(r, period);
+    if (r->flags & HD_R_ANY) {
+        static const double finite[] = {1e300, -1e300, DBL_MAX, -DBL_MAX, 1e-310, -1e150};
+        return finite[hd_int(6)];
+    }
+    switch (hd_int(4)) {
+    case 0: return (r->flags & HD_R_OPEN) ? nextafter(lo, INFINITY) : lo;
+    case 1: return lo == 0.0 && !(r->flags & HD_R_OPEN) ? -0.0 : nextafter(lo, INFINITY);
+    case 2: return (r->flags & HD_R_PER_PERIOD) ? nextafter(hi, 0.0) : hi;
+    default: return nextafter(hi, -INFINITY);
+    }
+}
+
+/* an out-of-range value for element k: not finite, or just or far beyond an end */
+static double invalid_value(const hd_interval *r, int k, double period) {
+    static const double nonfinite[] = {NAN, -NAN, INFINITY, -INFINITY};
+    double lo = range_lo(r, k), hi = range_hi(r, period);
+    if ((r->flags & HD_R_ANY) || hd_chance(0.3)) return nonfinite[hd_int(4)];
+    switch (hd_int(6)) {
+    case 0: return (r->flags & HD_R_OPEN) ? lo : nextafter(lo, -INFINITY);
+    case 1: return lo - fabs(lo) - 1.0;
+    case 2: return -DBL_MAX;
+    case 3: return nextafter(hi, INFINITY) * (1.0 + 4.0 * DBL_EPSILON);
+    case 4: return hi * 10.0 + 1.0;
+    default: return lo > 0.0 ? lo * 1e-300 : DBL_MAX; /* a denormal floor breaker, or huge */
     }
 }
 
@@ -119,64 +181,6 @@ static int hd_outside(const double *v, const double *lo, const double *hi, int n
         if (v[i] < lo[i] || v[i] > hi[i]) return 1;
     }
     return 0;
-}
-
-/* element k of a 6x6 compliance (column-major) with value x: finite, and >= 0 on the diagonal */
-static int compliance_valid(int k, double x) { return isfinite(x) && (k % 6 != k / 6 || x >= 0.0); }
-
-/* an in-range value of a parameter whose spec value is d */
-static double valid_value(double d, int check) {
-    double scale = d > 0.0 ? d : 1.0;
-    switch (check) {
-    case HD_UNIT:
-        switch (hd_int(3)) {
-        case 0: return 0.0;
-        case 1: return 1.0;
-        default: return hd_uniform();
-        }
-    case HD_NONNEG: return hd_chance(0.2) ? 0.0 : scale * exp(hd_normal());
-    case HD_POS: return scale * exp(0.7 * hd_normal());
-    default: return d + 1e-4 * hd_normal();
-    }
-}
-
-/* an extreme but in-range value */
-static double extreme_value(int check) {
-    static const double nonneg[] = {0.0, -0.0, HD_DENORMAL_MIN, 1e-310, 1e300, DBL_MAX};
-    static const double pos[] = {HD_DENORMAL_MIN, 1e-310, DBL_MIN, 1e-300, 1e300, DBL_MAX};
-    static const double finite[] = {1e300, -1e300, DBL_MAX, -DBL_MAX, 1e-310, -1e150};
-    switch (check) {
-    case HD_UNIT: return hd_chance(0.5) ? -0.0 : 1.0;
-    case HD_NONNEG: return nonneg[hd_int(6)];
-    case HD_POS: return pos[hd_int(6)];
-    default: return finite[hd_int(6)];
-    }
-}
-
-/* an out-of-range value for a parameter of kind check */
-static double invalid_value(int check) {
-    switch (hd_int(check == HD_FINITE ? 1 : 2)) {
-    case 0: {
-        static const double nonfinite[] = {NAN, -NAN, INFINITY, -INFINITY};
-        return nonfinite[hd_int(4)];
-    }
-    default:
-        switch (check) {
-        case HD_UNIT: {
-            static const double v[] = {-HD_DENORMAL_MIN, 1.0 + DBL_EPSILON, -0.5, 2.0, 1e300,
-                                       -DBL_MAX};
-            return v[hd_int(6)];
-        }
-        case HD_NONNEG: {
-            static const double v[] = {-HD_DENORMAL_MIN, -1e-310, -1.0, -1e300, -DBL_MAX};
-            return v[hd_int(5)];
-        }
-        default: {
-            static const double v[] = {0.0, -0.0, -HD_DENORMAL_MIN, -1.0, -DBL_MAX};
-            return v[hd_int(5)];
-        }
-        }
-    }
 }
 
 /* ---- violations: counted, the first few described on stderr --------------------------------- */

@@ -29,7 +29,7 @@ typedef struct {
     const char *name;
     size_t offset;
     int size;
-    int check;
+    hd_interval range;
 } hd_field;
 
 #include "hostile_layout.h"
@@ -50,10 +50,7 @@ static int params_valid(const HD_PARAMS *p) {
     for (i = 0; i < N_PARAM_FIELDS; ++i) {
         const double *x = member((void *)p, &HD_PARAM_FIELDS[i]);
         for (j = 0; j < HD_PARAM_FIELDS[i].size; ++j) {
-            int check = HD_PARAM_FIELDS[i].check;
-            if (check == HD_COMPLIANCE ? !compliance_valid(j, x[j]) : !value_valid(x[j], check)) {
-                return 0;
-            }
+            if (!value_valid(x[j], &HD_PARAM_FIELDS[i].range, j, p->period)) return 0;
         }
     }
     return 1;
@@ -61,31 +58,37 @@ static int params_valid(const HD_PARAMS *p) {
 
 /* random in-range parameters around the spec's (30 %: the spec's own); a 6x6 compliance kept,
  * diagonal (SPD) or arbitrary (not symmetric, indefinite: in range for the capsule if its
- * diagonal is >= 0); in 15 % one element extreme (denormal, 1e300, DBL_MAX, ...) */
+ * diagonal is >= 0); in 15 % one element extreme (an end of its range or next to it). kp is
+ * drawn after the period, against which its range is. */
 static void random_params(HD_PARAMS *p) {
-    int i, j;
+    int i, j, pass;
     *p = HD_DEFAULT_PARAMS();
     if (hd_chance(0.3)) return;
-    for (i = 0; i < N_PARAM_FIELDS; ++i) {
-        const hd_field *f = &HD_PARAM_FIELDS[i];
-        double *x = member(p, f);
-        if (f->check == HD_COMPLIANCE) {
-            int kind = hd_int(10);
-            if (kind < 5) continue; /* the spec's */
-            for (j = 0; j < 36; ++j) x[j] = 0.0;
-            for (j = 0; j < 6; ++j) x[7 * j] = pow(10.0, hd_range(-6.0, -2.0));
-            if (kind == 9) {
-                for (j = 0; j < 36; ++j) x[j] = hd_range(-1.0, 1.0) * pow(10.0, hd_range(-6, 0));
+    for (pass = 0; pass < 2; ++pass) {
+        for (i = 0; i < N_PARAM_FIELDS; ++i) {
+            const hd_field *f = &HD_PARAM_FIELDS[i];
+            double *x = member(p, f);
+            if (((f->range.flags & HD_R_PER_PERIOD) != 0) != (pass == 1)) continue;
+            if (f->range.flags & HD_R_COMPLIANCE) {
+                int kind = hd_int(10);
+                if (kind < 5) continue; /* the spec's */
+                for (j = 0; j < 36; ++j) x[j] = 0.0;
+                for (j = 0; j < 6; ++j) x[7 * j] = pow(10.0, hd_range(-6.0, -2.0));
+                if (kind == 9) {
+                    for (j = 0; j < 36; ++j) {
+                        x[j] = hd_range(-1.0, 1.0) * pow(10.0, hd_range(-6, 0));
+                    }
+                }
+                continue;
             }
-            continue;
+            if (f->range.hi != 1.0 && hd_chance(0.5)) continue; /* w: always drawn */
+            for (j = 0; j < f->size; ++j) x[j] = valid_value(x[j], &f->range, j, p->period);
         }
-        if (f->check != HD_UNIT && hd_chance(0.5)) continue; /* w: always drawn */
-        for (j = 0; j < f->size; ++j) x[j] = valid_value(x[j], f->check);
     }
     if (hd_chance(0.15)) {
         const hd_field *f = &HD_PARAM_FIELDS[hd_int(N_PARAM_FIELDS)];
-        member(p, f)[hd_int(f->size)] =
-            extreme_value(f->check == HD_COMPLIANCE ? HD_NONNEG : f->check);
+        j = hd_int(f->size);
+        member(p, f)[j] = extreme_value(&f->range, j, p->period);
         ++extreme_params;
     }
 }
@@ -97,8 +100,7 @@ static void mutate_params(HD_PARAMS *p) {
         const hd_field *f = &HD_PARAM_FIELDS[hd_int(N_PARAM_FIELDS)];
         double *x = member(p, f);
         int j = hd_int(f->size);
-        x[j] = hd_chance(0.8) ? invalid_value(f->check == HD_COMPLIANCE ? HD_NONNEG : f->check)
-                              : hd_hostile();
+        x[j] = hd_chance(0.8) ? invalid_value(&f->range, j, p->period) : hd_hostile();
     }
 }
 
@@ -108,6 +110,8 @@ static void mutate_params(HD_PARAMS *p) {
 static long steps = 0, steps_ok = 0, steps_held = 0, steps_warned = 0, bit_count[N_BITS];
 static long init_calls = 0, init_bits[N_BITS], init_refused_params = 0, init_refused_q = 0;
 static long set_params_ok = 0, set_params_refused = 0, set_state_ok = 0, set_state_refused = 0;
+static long set_params_period = 0; /* in range, refused: not the period init fixed */
+static long uninit_steps = 0, uninit_refusals = 0; /* on controllers init never accepted */
 static long injected_steps = 0, huge_steps = 0, special_steps = 0, w_zero = 0, w_one = 0;
 static long taken_fast = 0, taken_fast_ok = 0;
 static long episodes = 0, kind_steps[3], kind_held[3], kind_ok[3];
@@ -145,8 +149,10 @@ static void try_set_params(HD_CTRL *c) {
     int status, valid;
     memcpy(p, &c->params, sizeof *p);
     if (hd_chance(0.5)) random_params(p);
+    if (hd_chance(0.8)) p->period = c->params.period; /* set_params keeps init's period */
     if (hd_chance(0.7)) mutate_params(p);
-    valid = params_valid(p);
+    valid = params_valid(p) && p->period == c->params.period;
+    set_params_period += params_valid(p) && !valid;
     take(c, &before);
     status = HD_SET_PARAMS(c, p);
     take(c, &after);
@@ -278,6 +284,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     HD_CHECK(status == out->status, "returned status != out->status", status);
     HD_CHECK(status >= 0 && (status & ~HD_ALL_BITS) == 0, "unknown status bits", status);
     HD_CHECK(!(status & HD_INVALID_PARAMS), "step set INVALID_PARAMS", status);
+    HD_CHECK(!(status & HD_NOT_INITIALISED), "NOT_INITIALISED on an initialised controller",
+             status);
     HD_CHECK(same(&before, &after) || !(status & HD_HOLDS), "held step changed the state", status);
     HD_CHECK(memcmp(&before.params, &after.params, sizeof before.params) == 0,
              "step changed the parameters", status);
@@ -315,6 +323,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
                  "taken step: VELOCITY_LIMIT is not exactly |qdot_d| > QDOT_MAX", status);
         HD_CHECK(!(status & HD_JOINT_LIMIT) == !hd_outside(out->q_cmd, HD_Q_MIN, HD_Q_MAX, HD_NQ),
                  "taken step: JOINT_LIMIT is not exactly q_cmd outside Q_MIN..Q_MAX", status);
+        HD_CHECK(!hd_exceeds(out->qdot_d, HD_QDOT_IMPLAUSIBLE, HD_NQ),
+                 "taken step: a |qdot_d| above QDOT_IMPLAUSIBLE", status);
         for (i = 0; i < HD_NQ; ++i) {
             if (fabs(out->qdot_d[i]) > 1e3) {
                 ++taken_fast; /* |qdot_d| > 1e3 rad/s taken: finite, so flagged, not held */
@@ -355,6 +365,64 @@ static int fill_inputs(HD_INPUTS *in, const double q[HD_NQ], const double y_ref[
     return injected;
 }
 
+/* A controller NAME_init never accepted (zero bytes, a byte pattern or random bytes, then
+ * perhaps a refused init): every step, set_params and set_state is refused with
+ * NOT_INITIALISED and changes no byte of it; a step outputs q_cmd = q, zero velocities, NaN
+ * elsewhere. Then an accepted init makes it step. */
+static void uninitialised_controller(const double y_ref[HD_NY]) {
+    HD_CTRL *u = malloc(sizeof *u), *copy = malloc(sizeof *copy);
+    HD_INPUTS *in = malloc(sizeof *in);
+    HD_OUTPUTS *out = malloc(sizeof *out);
+    HD_PARAMS p = HD_DEFAULT_PARAMS();
+    double q[HD_NQ], chi[HD_NCHI];
+    size_t b;
+    int k, i, status, fill = hd_int(3);
+    for (b = 0; b < sizeof *u; ++b) {
+        ((unsigned char *)u)[b] = fill == 0 ? 0u : fill == 1 ? 0xA5u : (unsigned char)hd_next();
+    }
+    if (hd_chance(0.5)) { /* a refused init leaves it as unusable as before */
+        mutate_params(&p);
+        if (!params_valid(&p)) {
+            HD_CHECK(HD_INIT(u, &p, HD_SPECIAL_Q[0]) == HD_INVALID_PARAMS,
+                     "init accepted out-of-range parameters", 0);
+        }
+        p = HD_DEFAULT_PARAMS();
+    }
+    memcpy(copy, u, sizeof *u);
+    for (k = 0; k < 3; ++k) {
+        for (i = 0; i < HD_NQ; ++i) q[i] = HD_SPECIAL_Q[0][i] + 0.1 * hd_normal();
+        (void)fill_inputs(in, q, y_ref, 0.2);
+        status = HD_STEP(u, in, out);
+        ++uninit_steps;
+        HD_CHECK(status == HD_NOT_INITIALISED && out->status == status,
+                 "a step of an uninitialised controller was not refused", status);
+        HD_CHECK(memcmp(out->q_cmd, in->q, sizeof out->q_cmd) == 0,
+                 "refused step: q_cmd is not q", status);
+        HD_CHECK(hd_all_zero(out->qdot_d, HD_NQ) && hd_all_zero(out->ydot_d, HD_NY),
+                 "refused step: velocities not zero", status);
+        for (i = 0; i < HD_NCHI; ++i) {
+            HD_CHECK(isnan(out->chi_f[i]), "refused step: chi_f not NaN", status);
+        }
+        HD_CHECK(isnan(out->y[0]) && isnan(out->a_ratio), "refused step: outputs not NaN",
+                 status);
+        HD_CHECK(memcmp(copy, u, sizeof *u) == 0, "refused step changed the controller", status);
+    }
+    for (i = 0; i < HD_NCHI; ++i) chi[i] = HD_WARM_START[i];
+    HD_CHECK(HD_SET_PARAMS(u, &p) == HD_NOT_INITIALISED, "set_params on an uninitialised", 0);
+    HD_CHECK(HD_SET_STATE(u, q, chi) == HD_NOT_INITIALISED, "set_state on an uninitialised", 0);
+    HD_CHECK(memcmp(copy, u, sizeof *u) == 0, "refused set_params/state changed it", 0);
+    uninit_refusals += 2;
+    status = HD_INIT(u, 0, HD_SPECIAL_Q[0]);
+    HD_CHECK(!(status & (HD_INVALID_PARAMS | HD_NONFINITE_INPUT)), "init refused", status);
+    (void)fill_inputs(in, HD_SPECIAL_Q[0], y_ref, 0.0);
+    status = HD_STEP(u, in, out);
+    HD_CHECK(!(status & HD_NOT_INITIALISED), "an initialised controller does not step", status);
+    free(out);
+    free(in);
+    free(copy);
+    free(u);
+}
+
 int main(int argc, char **argv) {
     HD_CTRL *c;
     HD_PARAMS *params;
@@ -381,6 +449,7 @@ int main(int argc, char **argv) {
         const double *s = HD_SPECIAL_Q[hd_int(HD_N_SPECIAL)];
         double eps = hd_chance(0.3) ? 0.0 : pow(10.0, hd_range(-12.0, -3.0));
         ++episodes;
+        if (hd_chance(0.03)) uninitialised_controller(c->init_out.y);
         /* hostile init first: refused, nothing changed */
         if (hd_chance(0.15)) {
             random_params(params);
@@ -454,6 +523,8 @@ int main(int argc, char **argv) {
     printf("init_calls %ld\ninit_refused_params %ld\ninit_refused_q %ld\n", init_calls,
            init_refused_params, init_refused_q);
     printf("set_params_ok %ld\nset_params_refused %ld\n", set_params_ok, set_params_refused);
+    printf("set_params_period %ld\n", set_params_period);
+    printf("uninit_steps %ld\nuninit_refusals %ld\n", uninit_steps, uninit_refusals);
     printf("set_state_ok %ld\nset_state_refused %ld\n", set_state_ok, set_state_refused);
     printf("injected_steps %ld\nhuge_steps %ld\nspecial_steps %ld\n", injected_steps, huge_steps,
            special_steps);

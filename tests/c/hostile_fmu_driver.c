@@ -41,7 +41,7 @@ typedef struct {
     int size;
     int rows;
     int kind;
-    int check;
+    hd_interval range;
 } hf_block;
 
 #include "hostile_fmu_layout.h"
@@ -131,14 +131,21 @@ static void index_references(void) {
 
 static double *block_of(double *vals, int b) { return vals + HF_BLOCKS[b].base; }
 
-/* would the FMU accept value x for reference vr (a parameter)? */
-static int element_valid(unsigned vr, double x) {
-    const hf_block *f = &HF_BLOCKS[vr_block[vr]];
-    int k = vr_index[vr];
-    if (f->check == HD_COMPLIANCE) {
-        return compliance_valid(k, x);
+/* the period in a values array */
+static double period_of(const double *x) { return x[HF_BLOCKS[HF_B_PERIOD].base]; }
+
+/* would the FMU accept value x for reference vr (a parameter), with this period? */
+static int element_valid(unsigned vr, double x, double period) {
+    return value_valid(x, &HF_BLOCKS[vr_block[vr]].range, vr_index[vr], period);
+}
+
+/* would it accept every parameter of the values array x? */
+static int all_params_valid(const double *x) {
+    int i;
+    for (i = 0; i < n_param; ++i) {
+        if (!element_valid(param_vr[i], x[param_vr[i]], period_of(x))) return 0;
     }
-    return value_valid(x, f->check);
+    return 1;
 }
 
 /* ---- tallies ----------------------------------------------------------------------------------- */
@@ -167,14 +174,16 @@ static int get_status(void) {
     return (int)status;
 }
 
-/* fmi2SetReal of n parameter values: accepted exactly when all are in range; refused ones
- * change nothing */
+/* fmi2SetReal of n parameter values: accepted exactly when all parameters as they would be
+ * are in range (kp against the period); refused ones change nothing */
 static void set_params(const fmi2ValueReference *vr, const double *x, int n) {
-    double before[HF_N_REAL], after[HF_N_REAL];
-    int i, valid = 1;
+    double before[HF_N_REAL], after[HF_N_REAL], candidate[HF_N_REAL];
+    int i, valid;
     fmi2Status st;
-    for (i = 0; i < n; ++i) valid = valid && element_valid(vr[i], x[i]);
     get_all(before);
+    memcpy(candidate, before, sizeof candidate); /* the parameters as they would be */
+    for (i = 0; i < n; ++i) candidate[vr[i]] = x[i];
+    valid = all_params_valid(candidate);
     st = fmi.set_real(inst, vr, (size_t)n, x);
     get_all(after);
     if (valid) {
@@ -194,38 +203,50 @@ static void set_params(const fmi2ValueReference *vr, const double *x, int n) {
     }
 }
 
-/* random parameters around the start values, in range for the FMU (sometimes one extreme) */
+/* random parameters around the start values, in range for the FMU (sometimes one extreme);
+ * x holds the n_param values in the order of param_vr. kp is drawn after the period. */
 static void random_params(const double *start, double *x) {
-    int i, j;
+    int i, j, pass;
+    double all[HF_N_REAL];
     for (i = 0; i < n_param; ++i) x[i] = start[param_vr[i]];
     if (hd_chance(0.3)) return;
-    for (i = 0; i < N_BLOCKS; ++i) {
-        const hf_block *f = &HF_BLOCKS[i];
-        int first;
-        if (f->kind != HF_TUNABLE && f->kind != HF_FIXED) continue;
-        for (first = 0; param_vr[first] != f->base; ++first) {
-        }
-        if (f->check == HD_COMPLIANCE) {
-            int kind = hd_int(10);
-            if (kind < 5) continue;
-            for (j = 0; j < f->size; ++j) x[first + j] = 0.0;
-            for (j = 0; j < f->rows; ++j) x[first + j * (f->rows + 1)] = pow(10, hd_range(-6, -2));
-            if (kind == 9) { /* not symmetric, indefinite, diagonal >= 0 */
-                for (j = 0; j < f->size; ++j) {
-                    double v = hd_range(-1.0, 1.0) * pow(10.0, hd_range(-6, 0));
-                    x[first + j] = j % f->rows == j / f->rows ? fabs(v) : v;
-                }
+    for (pass = 0; pass < 2; ++pass) {
+        for (i = 0; i < N_BLOCKS; ++i) {
+            const hf_block *f = &HF_BLOCKS[i];
+            int first;
+            double period;
+            if (f->kind != HF_TUNABLE && f->kind != HF_FIXED) continue;
+            if (((f->range.flags & HD_R_PER_PERIOD) != 0) != (pass == 1)) continue;
+            for (first = 0; param_vr[first] != f->base; ++first) {
             }
-            continue;
+            if (f->range.flags & HD_R_COMPLIANCE) {
+                int kind = hd_int(10);
+                if (kind < 5) continue;
+                for (j = 0; j < f->size; ++j) x[first + j] = 0.0;
+                for (j = 0; j < f->rows; ++j) {
+                    x[first + j * (f->rows + 1)] = pow(10, hd_range(-6, -2));
+                }
+                if (kind == 9) { /* not symmetric, indefinite, diagonal >= 0 */
+                    for (j = 0; j < f->size; ++j) {
+                        double v = hd_range(-1.0, 1.0) * pow(10.0, hd_range(-6, 0));
+                        x[first + j] = j % f->rows == j / f->rows ? fabs(v) : v;
+                    }
+                }
+                continue;
+            }
+            if (f->range.hi != 1.0 && hd_chance(0.5)) continue;
+            for (j = 0; j < n_param; ++j) all[param_vr[j]] = x[j];
+            period = period_of(all);
+            for (j = 0; j < f->size; ++j) {
+                x[first + j] = valid_value(x[first + j], &f->range, j, period);
+            }
         }
-        if (f->check != HD_UNIT && hd_chance(0.5)) continue;
-        for (j = 0; j < f->size; ++j) x[first + j] = valid_value(x[first + j], f->check);
     }
     if (hd_chance(0.15)) {
         i = hd_int(n_param);
-        x[i] = extreme_value(HF_BLOCKS[vr_block[param_vr[i]]].check == HD_COMPLIANCE
-                                 ? HD_NONNEG
-                                 : HF_BLOCKS[vr_block[param_vr[i]]].check);
+        for (j = 0; j < n_param; ++j) all[param_vr[j]] = x[j];
+        x[i] = extreme_value(&HF_BLOCKS[vr_block[param_vr[i]]].range, vr_index[param_vr[i]],
+                             period_of(all));
         ++extreme_params;
     }
 }
@@ -234,8 +255,8 @@ static void mutate_params(double *x) {
     int k, n = 1 + hd_int(3);
     for (k = 0; k < n; ++k) {
         int i = hd_int(n_param);
-        int check = HF_BLOCKS[vr_block[param_vr[i]]].check;
-        x[i] = hd_chance(0.8) ? invalid_value(check == HD_COMPLIANCE ? HD_NONNEG : check)
+        unsigned vr = param_vr[i];
+        x[i] = hd_chance(0.8) ? invalid_value(&HF_BLOCKS[vr_block[vr]].range, vr_index[vr], 1e-3)
                               : hd_hostile();
     }
 }
@@ -362,6 +383,8 @@ static int checked_do_step(double t, double period, int n, const double *inputs)
             HD_CHECK(!(status & HD_JOINT_LIMIT) ==
                          !hd_outside(block_of(vals, HF_B_Q_CMD), HD_Q_MIN, HD_Q_MAX, HD_NQ),
                      "taken step: JOINT_LIMIT is not exactly q_cmd outside Q_MIN..Q_MAX", status);
+            HD_CHECK(!hd_exceeds(block_of(vals, HF_B_QDOT_D), HD_QDOT_IMPLAUSIBLE, HD_NQ),
+                     "taken step: a |qdot_d| above QDOT_IMPLAUSIBLE", status);
         } else { /* n steps, all taken, status or-ed: the last one's limits must show */
             HD_CHECK(!hd_exceeds(block_of(vals, HF_B_QDOT_D), HD_QDOT_MAX, HD_NQ) ||
                          (status & HD_VELOCITY_LIMIT),
@@ -609,11 +632,9 @@ int main(int argc, char **argv) {
                 fmi2ValueReference vr[3];
                 for (i = 0; i < n_mut; ++i) {
                     vr[i] = tunable_vr[hd_int(n_tunable)];
-                    p[i] = hd_chance(0.8)
-                               ? invalid_value(HF_BLOCKS[vr_block[vr[i]]].check == HD_COMPLIANCE
-                                                   ? HD_NONNEG
-                                                   : HF_BLOCKS[vr_block[vr[i]]].check)
-                               : hd_hostile();
+                    p[i] = hd_chance(0.8) ? invalid_value(&HF_BLOCKS[vr_block[vr[i]]].range,
+                                                          vr_index[vr[i]], period)
+                                          : hd_hostile();
                 }
                 set_params(vr, p, n_mut);
                 get_all(vals);

@@ -46,15 +46,21 @@ extern "C" {
 #define CYLINDER_LWR_INVALID_PARAMS 32 /* parameters refused: non-finite or out of range */
 #define CYLINDER_LWR_VELOCITY_LIMIT 64 /* a |qdot_d| above its joint's CYLINDER_LWR_QDOT_MAX (the step is taken) */
 #define CYLINDER_LWR_JOINT_LIMIT 128 /* a q_cmd outside CYLINDER_LWR_Q_MIN .. CYLINDER_LWR_Q_MAX (the step is taken) */
+#define CYLINDER_LWR_IMPLAUSIBLE_RESULT 1024 /* a |qdot_d| above CYLINDER_LWR_QDOT_IMPLAUSIBLE (held) */
+#define CYLINDER_LWR_NOT_INITIALISED 2048 /* CYLINDER_LWR_init has not accepted this controller (refused) */
 /* A step with one of these bits is held: it outputs the held q_cmd and zero velocities
  * (qdot_d, ydot_d) and leaves the state as it was. SINGULAR_JF/_A, VELOCITY_LIMIT and
- * JOINT_LIMIT alone are warnings. */
-#define CYLINDER_LWR_HOLDS 19
+ * JOINT_LIMIT alone are warnings. A step refused with NOT_INITIALISED outputs q_cmd = q. */
+#define CYLINDER_LWR_HOLDS 3091
 
 /* joint velocity limits [rad/s|m/s] (the URDF's <limit velocity> or the spec's
  * robot.velocity_limits; HUGE_VAL: none): a taken step with |qdot_d[i]| above one has the
  * VELOCITY_LIMIT bit. qdot_d itself is not limited. */
 #define CYLINDER_LWR_QDOT_MAX {1.91986217719, 1.91986217719, 2.23402144255, 2.23402144255, 3.56047167407, 3.21140582367, 3.21140582367}
+
+/* |qdot_d| [rad/s|m/s] beyond what any limit allows (10 x the velocity limit; 100 for a joint without one): a step
+ * with a |qdot_d[i]| above one is held (IMPLAUSIBLE_RESULT), not carried into the state */
+#define CYLINDER_LWR_QDOT_IMPLAUSIBLE {19.1986217719, 19.1986217719, 22.3402144255, 22.3402144255, 35.6047167407, 32.1140582367, 32.1140582367}
 
 /* joint position limits [rad|m] (the URDF's <limit lower upper>; -/+HUGE_VAL: none): a taken
  * step whose q_cmd leaves them has the JOINT_LIMIT bit. q_cmd itself is not limited. */
@@ -95,14 +101,14 @@ typedef struct {
 
 /* run-time parameters (cylinder_lwr_default_params() holds the spec's values) */
 typedef struct {
-    double w[CYLINDER_LWR_NY]; /* mode weights of eq. 24: 0 position, (0,1) impedance, 1 force [1] */
-    double kp[CYLINDER_LWR_NY]; /* feedback gains K_p [1/s] */
-    double conflict_weights[CYLINDER_LWR_NY]; /* W_y of the solver [1] */
-    double joint_stiffness[CYLINDER_LWR_NQ]; /* K_q of the joint impedance (eq. 12) [N*m/rad|N/m] */
-    double joint_weights[CYLINDER_LWR_NQ]; /* W_q of the solver [1] */
-    double damping; /* solver damping lambda [1] */
-    double period; /* controller period [s] */
-    double compliance_cylinder[36]; /* compliance of object 'cylinder', expressed/applied in its frame [m/N|rad/(N*m)], 6x6 column-major */
+    double w[CYLINDER_LWR_NY]; /* mode weights of eq. 24: 0 position, (0,1) impedance, 1 force [1]; must lie in [0, 1] */
+    double kp[CYLINDER_LWR_NY]; /* feedback gains K_p [1/s]; must be >= 0 with kp * period <= 1 */
+    double conflict_weights[CYLINDER_LWR_NY]; /* W_y of the solver [1]; must lie in [1e-06, 1000000] */
+    double joint_stiffness[CYLINDER_LWR_NQ]; /* K_q of the joint impedance (eq. 12) [N*m/rad|N/m]; must lie in [0.001, 100000000] */
+    double joint_weights[CYLINDER_LWR_NQ]; /* W_q of the solver [1]; must lie in [1e-06, 1000000] */
+    double damping; /* solver damping lambda [1]; must lie in [0, 10] */
+    double period; /* controller period [s]; must lie in [1e-06, 1] */
+    double compliance_cylinder[36]; /* compliance of object 'cylinder', expressed/applied in its frame [m/N|rad/(N*m)], 6x6 column-major; must lie in [0, 1] on the diagonal and in [-1, 1] off it */
 } cylinder_lwr_params;
 
 /* results of one step */
@@ -122,8 +128,13 @@ typedef struct {
     int status; /* CYLINDER_LWR_OK or a combination of the status bits */
 } cylinder_lwr_outputs;
 
+/* cylinder_lwr_init stores this in ready when it accepts parameters and q0; step, set_params and
+ * set_state refuse a controller without it (NOT_INITIALISED) */
+#define CYLINDER_LWR_READY 0x1A5C0DE5u
+
 /* one controller: parameters, state and all work memory */
 typedef struct {
+    unsigned ready; /* CYLINDER_LWR_READY once cylinder_lwr_init accepted it */
     cylinder_lwr_params params;
     double q_cmd[CYLINDER_LWR_NQ]; /* state: the joint command [rad|m] */
     double chi_f[CYLINDER_LWR_NCHI]; /* state: feature coordinates, warm start of the closure */
@@ -144,10 +155,13 @@ typedef struct {
 cylinder_lwr_params cylinder_lwr_default_params(void);
 
 /* Sets the parameters (default ones if params is 0), q_cmd = q0, and closes the loop at q0
- * with cylinder_lwr_close_loop. Returns its status and that of a step evaluated at the closed loop
- * (singularity bits); if a task's loop does not close (CYLINDER_LWR_CLOSURE_NOT_CONVERGED) or that
- * step is not finite, chi_f is left at the warm start. (CYLINDER_LWR_INVALID_PARAMS or CYLINDER_LWR_NONFINITE_INPUT:
- * nothing was changed.) Also the way to recover from a closure that no longer converges
+ * with cylinder_lwr_close_loop; the period is fixed from here on. Returns its status and that of a
+ * step evaluated at the closed loop (singularity bits); if a task's loop does not close
+ * (CYLINDER_LWR_CLOSURE_NOT_CONVERGED) or that step is not finite, chi_f is left at the warm start
+ * (steps are then held until cylinder_lwr_init succeeds again). Refused (CYLINDER_LWR_INVALID_PARAMS: a
+ * parameter out of range, see cylinder_lwr_params_refusal; CYLINDER_LWR_NONFINITE_INPUT: q0 not finite):
+ * nothing was changed, and a controller never accepted stays unusable (steps refused with
+ * CYLINDER_LWR_NOT_INITIALISED). Also the way to recover from a closure that no longer converges
  * (steps held with CYLINDER_LWR_CLOSURE_NOT_CONVERGED). */
 int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]);
 
@@ -157,12 +171,20 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
  * STARTUP_SEEDS * STARTUP_ITERATIONS kernel calls: for start-up, not for a control period). */
 int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]);
 
-/* Replaces the parameters; refused (CYLINDER_LWR_INVALID_PARAMS) if any is non-finite or out of
- * range: w in [0, 1], kp >= 0, damping >= 0, weights, stiffnesses and period > 0, the diagonal
- * of an object's compliance >= 0 (its symmetry and definiteness are not checked here). */
+/* The first element of p out of its range: its index in p as an array of doubles (members in
+ * order, matrices column-major), and in *why (if why is not 0) a text naming the parameter and
+ * its range; -1 if every element is in range. Each range is in its member's comment in
+ * cylinder_lwr_params (the reasons in docs/c_backend.md); NaN and +-Inf are out of every range. An
+ * object's compliance: its symmetry and definiteness are the spec's to check. */
+int cylinder_lwr_params_refusal(const cylinder_lwr_params *p, const char **why);
+
+/* Replaces the parameters between two steps; refused (CYLINDER_LWR_INVALID_PARAMS, nothing changed)
+ * if one is out of range or the period is not the one cylinder_lwr_init fixed, and on a controller
+ * cylinder_lwr_init has not accepted (CYLINDER_LWR_NOT_INITIALISED). */
 int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_params *params);
 
-/* Overwrites the state (q_cmd and the closure's warm start chi_f); refused if non-finite. */
+/* Overwrites the state (q_cmd and the closure's warm start chi_f); refused if non-finite
+ * (CYLINDER_LWR_NONFINITE_INPUT) or not initialised (CYLINDER_LWR_NOT_INITIALISED). */
 int cylinder_lwr_set_state(cylinder_lwr_controller *c, const double q_cmd[CYLINDER_LWR_NQ], const double chi_f[CYLINDER_LWR_NCHI]);
 
 /* Copies the state out. */
@@ -170,7 +192,9 @@ void cylinder_lwr_get_state(const cylinder_lwr_controller *c, double q_cmd[CYLIN
 
 /* One controller period: closes the loop from the state, computes qdot_d and the next
  * q_cmd = q_cmd + period * qdot_d, and keeps q_cmd and chi_f for the next call (unless the
- * step is held, see CYLINDER_LWR_HOLDS). Returns out->status. */
+ * step is held, see CYLINDER_LWR_HOLDS). Returns out->status. On a controller cylinder_lwr_init has not
+ * accepted it refuses (CYLINDER_LWR_NOT_INITIALISED): q_cmd = in->q, zero velocities, the rest NaN,
+ * the controller untouched. */
 int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out);
 
 /* The CasADi step Function itself, stateless: arg/res in its order of inputs/outputs

@@ -87,40 +87,100 @@ cylinder_lwr_params cylinder_lwr_default_params(void) {
     return p;
 }
 
-int cylinder_lwr_check_params(const cylinder_lwr_params *p);
-int cylinder_lwr_check_params(const cylinder_lwr_params *p) {
-    int i, ok = 1;
+int cylinder_lwr_params_refusal(const cylinder_lwr_params *p, const char **why) {
+    int i;
+    double x;
     for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-        ok = ok && p->w[i] >= 0 && p->w[i] <= 1;
+        x = p->w[i];
+        if (!(x >= 0 && x <= 1)) {
+            if (why != 0) {
+                *why = "w must lie in [0, 1]";
+            }
+            return 0 + i;
+        }
     }
     for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-        ok = ok && p->kp[i] >= 0 && p->kp[i] - p->kp[i] == 0;
-    }
-    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-        ok = ok && p->conflict_weights[i] > 0 && p->conflict_weights[i] - p->conflict_weights[i] == 0;
+        x = p->conflict_weights[i];
+        if (!(x >= 1e-06 && x <= 1000000)) {
+            if (why != 0) {
+                *why = "conflict_weights must lie in [1e-06, 1000000]";
+            }
+            return 12 + i;
+        }
     }
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
-        ok = ok && p->joint_stiffness[i] > 0 && p->joint_stiffness[i] - p->joint_stiffness[i] == 0;
+        x = p->joint_stiffness[i];
+        if (!(x >= 0.001 && x <= 100000000)) {
+            if (why != 0) {
+                *why = "joint_stiffness must lie in [0.001, 100000000]";
+            }
+            return 18 + i;
+        }
     }
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
-        ok = ok && p->joint_weights[i] > 0 && p->joint_weights[i] - p->joint_weights[i] == 0;
+        x = p->joint_weights[i];
+        if (!(x >= 1e-06 && x <= 1000000)) {
+            if (why != 0) {
+                *why = "joint_weights must lie in [1e-06, 1000000]";
+            }
+            return 25 + i;
+        }
     }
-    {
-        ok = ok && p->damping >= 0 && p->damping - p->damping == 0;
+    for (i = 0; i < 1; ++i) {
+        x = p->damping;
+        if (!(x >= 0 && x <= 10)) {
+            if (why != 0) {
+                *why = "damping must lie in [0, 10]";
+            }
+            return 32 + i;
+        }
     }
-    {
-        ok = ok && p->period > 0 && p->period - p->period == 0;
+    for (i = 0; i < 1; ++i) {
+        x = p->period;
+        if (!(x >= 1e-06 && x <= 1)) {
+            if (why != 0) {
+                *why = "period must lie in [1e-06, 1]";
+            }
+            return 33 + i;
+        }
     }
     for (i = 0; i < 36; ++i) {
-        ok = ok && p->compliance_cylinder[i] - p->compliance_cylinder[i] == 0 && (i % 6 != i / 6 || p->compliance_cylinder[i] >= 0); /* diagonal >= 0 */
+        x = p->compliance_cylinder[i];
+        if (!((i % 6 == i / 6 ? x >= 0 : x >= -1) && x <= 1)) {
+            if (why != 0) {
+                *why = "compliance_cylinder must lie in [0, 1] on the diagonal and in [-1, 1] off it";
+            }
+            return 34 + i;
+        }
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        x = p->kp[i];
+        if (!(x >= 0 && x * p->period <= 1)) {
+            if (why != 0) {
+                *why = "kp must be >= 0 with kp * period <= 1";
+            }
+            return 6 + i;
+        }
     }
     (void)i;
-    return ok ? CYLINDER_LWR_OK : CYLINDER_LWR_INVALID_PARAMS;
+    (void)x;
+    if (why != 0) {
+        *why = 0;
+    }
+    return -1;
+}
+
+int cylinder_lwr_check_params(const cylinder_lwr_params *p);
+int cylinder_lwr_check_params(const cylinder_lwr_params *p) {
+    return cylinder_lwr_params_refusal(p, 0) < 0 ? CYLINDER_LWR_OK : CYLINDER_LWR_INVALID_PARAMS;
 }
 
 int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_params *params) {
-    if (cylinder_lwr_check_params(params) != CYLINDER_LWR_OK) {
-        return CYLINDER_LWR_INVALID_PARAMS;
+    if (c->ready != CYLINDER_LWR_READY) {
+        return CYLINDER_LWR_NOT_INITIALISED;
+    }
+    if (cylinder_lwr_check_params(params) != CYLINDER_LWR_OK || params->period != c->params.period) {
+        return CYLINDER_LWR_INVALID_PARAMS; /* out of range, or not the period cylinder_lwr_init fixed */
     }
     c->params = *params;
     return CYLINDER_LWR_OK;
@@ -128,6 +188,9 @@ int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_param
 
 int cylinder_lwr_set_state(cylinder_lwr_controller *c, const double q_cmd[CYLINDER_LWR_NQ], const double chi_f[CYLINDER_LWR_NCHI]) {
     int i;
+    if (c->ready != CYLINDER_LWR_READY) {
+        return CYLINDER_LWR_NOT_INITIALISED;
+    }
     if (!cylinder_lwr_finite(q_cmd, CYLINDER_LWR_NQ) || !cylinder_lwr_finite(chi_f, CYLINDER_LWR_NCHI)) {
         return CYLINDER_LWR_NONFINITE_INPUT;
     }
@@ -275,6 +338,64 @@ int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_
     return closed ? CYLINDER_LWR_OK : CYLINDER_LWR_CLOSURE_NOT_CONVERGED;
 }
 
+/* 1 if some |x[i]| is above bound[i] (NaN is not) */
+int cylinder_lwr_beyond(const double *x, const double *bound, int n);
+int cylinder_lwr_beyond(const double *x, const double *bound, int n) {
+    int i, out = 0;
+    for (i = 0; i < n; ++i) {
+        out |= fabs(x[i]) > bound[i];
+    }
+    return out;
+}
+
+/* the outputs a held or refused step does not compute: NaN */
+void cylinder_lwr_not_computed(cylinder_lwr_outputs *out);
+void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
+    int i;
+    for (i = 0; i < CYLINDER_LWR_NT; ++i) {
+        out->closure_residual[i] = NAN;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        out->y[i] = NAN;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        out->tau_y[i] = NAN;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NY; ++i) {
+        out->C_y[i] = NAN;
+    }
+    for (i = 0; i < CYLINDER_LWR_NCHI * 6; ++i) {
+        out->J_vkc[i] = NAN;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NQ; ++i) {
+        out->A[i] = NAN;
+    }
+    for (i = 0; i < CYLINDER_LWR_NT; ++i) {
+        out->jf_ratio[i] = NAN;
+    }
+    out->a_ratio = NAN;
+    (void)i;
+}
+
+/* a step of a controller cylinder_lwr_init has not accepted: no state to hold, so q_cmd = q (stand
+ * still where the robot is), zero velocities, everything else NaN */
+void cylinder_lwr_refuse(const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out);
+void cylinder_lwr_refuse(const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
+    int i;
+    cylinder_lwr_not_computed(out);
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        out->q_cmd[i] = in->q[i];
+        out->qdot_d[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        out->ydot_d[i] = 0;
+    }
+    for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
+        out->chi_f[i] = NAN;
+    }
+    out->status = CYLINDER_LWR_NOT_INITIALISED;
+}
+
 int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]) {
     int i, status;
     if (params != 0 && cylinder_lwr_check_params(params) != CYLINDER_LWR_OK) {
@@ -323,11 +444,17 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
         }
     }
     c->init_out.status = status;
+    c->ready = CYLINDER_LWR_READY; /* parameters and q0 accepted: steps may run */
     return status;
 }
 
 int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
     int i, status;
+    const double qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
+    if (c->ready != CYLINDER_LWR_READY) {
+        cylinder_lwr_refuse(in, out);
+        return out->status;
+    }
     if (!(cylinder_lwr_finite(in->q, CYLINDER_LWR_NQ) &
           cylinder_lwr_finite(in->tau_ext, CYLINDER_LWR_NQ) &
           cylinder_lwr_finite(in->y_d, CYLINDER_LWR_NY) &
@@ -335,34 +462,16 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
           cylinder_lwr_finite(in->tau_y_d, CYLINDER_LWR_NY) &
           cylinder_lwr_finite(in->tau_y_d_dot, CYLINDER_LWR_NY))) {
         cylinder_lwr_hold(c, out);
-        for (i = 0; i < CYLINDER_LWR_NT; ++i) {
-            out->closure_residual[i] = NAN; /* not computed */
-        }
-        for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-            out->y[i] = NAN; /* not computed */
-        }
-        for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-            out->tau_y[i] = NAN; /* not computed */
-        }
-        for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NY; ++i) {
-            out->C_y[i] = NAN; /* not computed */
-        }
-        for (i = 0; i < CYLINDER_LWR_NCHI * 6; ++i) {
-            out->J_vkc[i] = NAN; /* not computed */
-        }
-        for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NQ; ++i) {
-            out->A[i] = NAN; /* not computed */
-        }
-        for (i = 0; i < CYLINDER_LWR_NT; ++i) {
-            out->jf_ratio[i] = NAN; /* not computed */
-        }
-        out->a_ratio = NAN; /* not computed */
+        cylinder_lwr_not_computed(out);
         out->status = CYLINDER_LWR_NONFINITE_INPUT;
         return out->status;
     }
     cylinder_lwr_bind(c, in, out);
     (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
     status = cylinder_lwr_check(out);
+    if (cylinder_lwr_beyond(out->qdot_d, qdot_implausible, CYLINDER_LWR_NQ)) {
+        status |= CYLINDER_LWR_IMPLAUSIBLE_RESULT; /* beyond what any limit allows: not taken */
+    }
     if (status & CYLINDER_LWR_HOLDS) {
         cylinder_lwr_hold(c, out);
     } else {

@@ -47,13 +47,6 @@ enum {
 };
 enum { CYLINDER_LWR_LOG_ERROR = 0, CYLINDER_LWR_LOG_WARNING = 1, CYLINDER_LWR_LOG_CALLS = 2, CYLINDER_LWR_N_LOG = 3 };
 enum { CYLINDER_LWR_B_INPUT = 0, CYLINDER_LWR_B_OUTPUT = 1, CYLINDER_LWR_B_TUNABLE = 2, CYLINDER_LWR_B_FIXED = 3 };
-enum {
-    CYLINDER_LWR_C_FINITE = 0,
-    CYLINDER_LWR_C_UNIT = 1,
-    CYLINDER_LWR_C_NONNEG = 2,
-    CYLINDER_LWR_C_POS = 3,
-    CYLINDER_LWR_C_COMPLIANCE = 4
-};
 
 typedef struct {
     cylinder_lwr_controller c; /* the capsule: active parameters, state, work memory */
@@ -98,37 +91,36 @@ typedef struct {
     unsigned rows;
     int scalar;
     int kind;
-    int check;
     size_t offset; /* of its first double in cylinder_lwr_fmu */
 } cylinder_lwr_fmu_block;
 
 static const cylinder_lwr_fmu_block cylinder_lwr_blocks[] = {
-    {"q", 0u, 7u, 7u, 0, CYLINDER_LWR_B_INPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, in.q)},
-    {"tau_ext", 7u, 7u, 7u, 0, CYLINDER_LWR_B_INPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, in.tau_ext)},
-    {"y_d", 14u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, in.y_d)},
-    {"y_d_dot", 20u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, in.y_d_dot)},
-    {"tau_y_d", 26u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, in.tau_y_d)},
-    {"tau_y_d_dot", 32u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, in.tau_y_d_dot)},
-    {"qdot_d", 38u, 7u, 7u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.qdot_d)},
-    {"q_cmd", 45u, 7u, 7u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.q_cmd)},
-    {"chi_f", 52u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.chi_f)},
-    {"closure_residual", 58u, 1u, 1u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.closure_residual)},
-    {"y", 59u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.y)},
-    {"ydot_d", 65u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.ydot_d)},
-    {"tau_y", 71u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.tau_y)},
-    {"C_y", 77u, 36u, 6u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.C_y)},
-    {"J_vkc", 113u, 36u, 6u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.J_vkc)},
-    {"A", 149u, 42u, 6u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.A)},
-    {"jf_ratio", 191u, 1u, 1u, 0, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.jf_ratio)},
-    {"a_ratio", 192u, 1u, 1u, 1, CYLINDER_LWR_B_OUTPUT, CYLINDER_LWR_C_FINITE, offsetof(cylinder_lwr_fmu, out.a_ratio)},
-    {"w", 193u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, CYLINDER_LWR_C_UNIT, offsetof(cylinder_lwr_fmu, params.w)},
-    {"kp", 199u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, CYLINDER_LWR_C_NONNEG, offsetof(cylinder_lwr_fmu, params.kp)},
-    {"conflict_weights", 205u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, CYLINDER_LWR_C_POS, offsetof(cylinder_lwr_fmu, params.conflict_weights)},
-    {"joint_stiffness", 211u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, CYLINDER_LWR_C_POS, offsetof(cylinder_lwr_fmu, params.joint_stiffness)},
-    {"joint_weights", 218u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, CYLINDER_LWR_C_POS, offsetof(cylinder_lwr_fmu, params.joint_weights)},
-    {"damping", 225u, 1u, 1u, 1, CYLINDER_LWR_B_TUNABLE, CYLINDER_LWR_C_NONNEG, offsetof(cylinder_lwr_fmu, params.damping)},
-    {"period", 226u, 1u, 1u, 1, CYLINDER_LWR_B_FIXED, CYLINDER_LWR_C_POS, offsetof(cylinder_lwr_fmu, params.period)},
-    {"compliance_cylinder", 227u, 36u, 6u, 0, CYLINDER_LWR_B_TUNABLE, CYLINDER_LWR_C_COMPLIANCE, offsetof(cylinder_lwr_fmu, params.compliance_cylinder)},
+    {"q", 0u, 7u, 7u, 0, CYLINDER_LWR_B_INPUT, offsetof(cylinder_lwr_fmu, in.q)},
+    {"tau_ext", 7u, 7u, 7u, 0, CYLINDER_LWR_B_INPUT, offsetof(cylinder_lwr_fmu, in.tau_ext)},
+    {"y_d", 14u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, offsetof(cylinder_lwr_fmu, in.y_d)},
+    {"y_d_dot", 20u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, offsetof(cylinder_lwr_fmu, in.y_d_dot)},
+    {"tau_y_d", 26u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, offsetof(cylinder_lwr_fmu, in.tau_y_d)},
+    {"tau_y_d_dot", 32u, 6u, 6u, 0, CYLINDER_LWR_B_INPUT, offsetof(cylinder_lwr_fmu, in.tau_y_d_dot)},
+    {"qdot_d", 38u, 7u, 7u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.qdot_d)},
+    {"q_cmd", 45u, 7u, 7u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.q_cmd)},
+    {"chi_f", 52u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.chi_f)},
+    {"closure_residual", 58u, 1u, 1u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.closure_residual)},
+    {"y", 59u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.y)},
+    {"ydot_d", 65u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.ydot_d)},
+    {"tau_y", 71u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.tau_y)},
+    {"C_y", 77u, 36u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.C_y)},
+    {"J_vkc", 113u, 36u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.J_vkc)},
+    {"A", 149u, 42u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.A)},
+    {"jf_ratio", 191u, 1u, 1u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.jf_ratio)},
+    {"a_ratio", 192u, 1u, 1u, 1, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.a_ratio)},
+    {"w", 193u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.w)},
+    {"kp", 199u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.kp)},
+    {"conflict_weights", 205u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.conflict_weights)},
+    {"joint_stiffness", 211u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_stiffness)},
+    {"joint_weights", 218u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_weights)},
+    {"damping", 225u, 1u, 1u, 1, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.damping)},
+    {"period", 226u, 1u, 1u, 1, CYLINDER_LWR_B_FIXED, offsetof(cylinder_lwr_fmu, params.period)},
+    {"compliance_cylinder", 227u, 36u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.compliance_cylinder)},
 };
 
 static const char *const cylinder_lwr_log_names[CYLINDER_LWR_N_LOG] = {
@@ -221,24 +213,34 @@ static const char *cylinder_lwr_element(char *buf, size_t n, const cylinder_lwr_
     return buf;
 }
 
-/* why value v is refused for element k of parameter block b, or NULL if it is accepted */
-static const char *cylinder_lwr_refusal(const cylinder_lwr_fmu_block *b, unsigned k, double v) {
-    int finite = v - v == 0;
-    switch (b->check) {
-    case CYLINDER_LWR_C_UNIT:
-        return v >= 0 && v <= 1 ? NULL : "a mode weight must lie in [0, 1]";
-    case CYLINDER_LWR_C_NONNEG:
-        return finite && v >= 0 ? NULL : "it must be finite and >= 0";
-    case CYLINDER_LWR_C_POS:
-        return finite && v > 0 ? NULL : "it must be finite and > 0";
-    case CYLINDER_LWR_C_COMPLIANCE:
-        if (!finite) {
-            return "a compliance must be finite";
-        }
-        return k % b->rows != k / b->rows || v >= 0 ? NULL : "a diagonal compliance must be >= 0";
-    default:
-        return finite ? NULL : "it must be finite";
+static int cylinder_lwr_all_finite(const double *x, int n) {
+    int i, ok = 1;
+    for (i = 0; i < n; ++i) {
+        ok &= x[i] - x[i] == 0;
     }
+    return ok;
+}
+
+/* the parameter block holding element k of a params struct seen as doubles, or NULL */
+static const cylinder_lwr_fmu_block *cylinder_lwr_param_block(int k, unsigned *element) {
+    size_t i, first;
+    for (i = 0; i < sizeof cylinder_lwr_blocks / sizeof cylinder_lwr_blocks[0]; ++i) {
+        const cylinder_lwr_fmu_block *b = &cylinder_lwr_blocks[i];
+        if (b->kind != CYLINDER_LWR_B_TUNABLE && b->kind != CYLINDER_LWR_B_FIXED) {
+            continue;
+        }
+        first = (b->offset - offsetof(cylinder_lwr_fmu, params)) / sizeof(double);
+        if ((size_t)k >= first && (size_t)k < first + b->size) {
+            *element = (unsigned)((size_t)k - first);
+            return b;
+        }
+    }
+    return NULL;
+}
+
+/* element vr of parameter block b in a params struct */
+static double *cylinder_lwr_param(const cylinder_lwr_fmu_block *b, cylinder_lwr_params *p, fmi2ValueReference vr) {
+    return (double *)(void *)((char *)p + (b->offset - offsetof(cylinder_lwr_fmu, params))) + (vr - b->base);
 }
 
 static void cylinder_lwr_status_text(char *buf, size_t n, int status) {
@@ -274,6 +276,14 @@ static void cylinder_lwr_status_text(char *buf, size_t n, int status) {
     }
     if ((status & 128) && used < n) {
         int k = snprintf(buf + used, n - used, "%sJOINT_LIMIT", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
+    if ((status & 1024) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sIMPLAUSIBLE_RESULT", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
+    if ((status & 2048) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sNOT_INITIALISED", used ? "|" : "");
         used += k > 0 ? (size_t)k : 0u;
     }
     if (used == 0 && n > 2) {
@@ -556,8 +566,12 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                        const fmi2Real value[]) {
     cylinder_lwr_fmu *s = (cylinder_lwr_fmu *)c;
     size_t i;
-    int params_changed = 0;
+    int params_changed = 0, bad;
+    unsigned element = 0;
     char name[64];
+    const char *why = NULL;
+    const cylinder_lwr_fmu_block *pb;
+    cylinder_lwr_params candidate;
     int modes = CYLINDER_LWR_M_INSTANTIATED | CYLINDER_LWR_M_INIT | CYLINDER_LWR_M_STEP;
     if (s == NULL || !cylinder_lwr_allowed(s, "fmi2SetReal", modes)) {
         return fmi2Error;
@@ -566,10 +580,10 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR, "fmi2SetReal: null arrays");
         return fmi2Error;
     }
-    /* all values are checked first: a refused call changes nothing */
+    /* everything is checked first: a refused call changes nothing */
+    candidate = s->params;
     for (i = 0; i < nvr; ++i) {
         const cylinder_lwr_fmu_block *b = cylinder_lwr_block(vr[i]);
-        const char *why;
         if (b == NULL) {
             cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR,
                         "fmi2SetReal: %u is not the value reference of a Real variable", vr[i]);
@@ -590,28 +604,39 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                         name);
             return fmi2Error;
         }
-        why = cylinder_lwr_refusal(b, vr[i] - b->base, value[i]);
-        if (why != NULL) {
-            cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR,
-                        "fmi2SetReal: %s = %.17g refused: %s; nothing was changed", name,
-                        value[i], why);
-            return fmi2Error;
+        *cylinder_lwr_param(b, &candidate, vr[i]) = value[i];
+        params_changed = 1;
+    }
+    /* the parameters as they would be, checked by the capsule's own rule */
+    bad = params_changed ? cylinder_lwr_params_refusal(&candidate, &why) : -1;
+    if (bad >= 0) {
+        pb = cylinder_lwr_param_block(bad, &element);
+        if (pb == NULL) {
+            return fmi2Error; /* not reached: every parameter is a block */
         }
+        cylinder_lwr_element(name, sizeof name, pb, element);
+        cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR,
+                    "fmi2SetReal: %s = %.17g refused: %s; nothing was changed", name,
+                    *cylinder_lwr_param(pb, &candidate, pb->base + element), why);
+        return fmi2Error;
     }
     for (i = 0; i < nvr; ++i) {
         const cylinder_lwr_fmu_block *b = cylinder_lwr_block(vr[i]);
-        if (b == NULL) {
-            return fmi2Error; /* not reached: checked above */
+        if (b != NULL && b->kind == CYLINDER_LWR_B_INPUT) {
+            *cylinder_lwr_real(s, b, vr[i]) = value[i];
         }
-        *cylinder_lwr_real(s, b, vr[i]) = value[i];
-        params_changed |= b->kind != CYLINDER_LWR_B_INPUT;
     }
     if (s->mode != CYLINDER_LWR_M_STEP) {
+        s->params = candidate;
         s->init_done = 0; /* the initial state is computed again from the new values */
-    } else if (params_changed && cylinder_lwr_set_params(&s->c, &s->params) != CYLINDER_LWR_OK) {
-        s->params = s->c.params; /* not reached: the values were checked as the capsule does */
+    } else if (!params_changed) {
+        return fmi2OK;
+    } else if (cylinder_lwr_set_params(&s->c, &candidate) != CYLINDER_LWR_OK) {
+        /* not reached: the capsule's own check passed and the period is fixed */
         cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR, "fmi2SetReal: the controller refused the parameters");
         return fmi2Error;
+    } else {
+        s->params = candidate;
     }
     return fmi2OK;
 }
@@ -793,14 +818,12 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
         return fmi2Error;
     }
     if (st->init_done) {
-        /* not reached for a state that passed the checksum: the values were accepted once;
-           a refusal leaves the controller as it was (its parameters are put back) */
-        if (cylinder_lwr_set_params(&s->c, &st->params) != CYLINDER_LWR_OK) {
-            cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR, "fmi2SetFMUstate: the state holds invalid values");
-            return fmi2Error;
-        }
-        if (cylinder_lwr_set_state(&s->c, st->q_cmd, st->chi_f) != CYLINDER_LWR_OK) {
-            (void)cylinder_lwr_set_params(&s->c, &s->params);
+        /* the capsule started again from the state's parameters (its period too) and state;
+           not refused for a state that passed the checksum: its values were accepted once */
+        if (!cylinder_lwr_all_finite(st->chi_f, CYLINDER_LWR_NCHI) ||
+            (cylinder_lwr_init(&s->c, &st->params, st->q_cmd) &
+             (CYLINDER_LWR_INVALID_PARAMS | CYLINDER_LWR_NONFINITE_INPUT)) != 0 ||
+            cylinder_lwr_set_state(&s->c, st->q_cmd, st->chi_f) != CYLINDER_LWR_OK) {
             cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR, "fmi2SetFMUstate: the state holds invalid values");
             return fmi2Error;
         }

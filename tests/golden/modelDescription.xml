@@ -2464,7 +2464,7 @@
       valueReference="263"
       causality="output"
       variability="discrete"
-      description="status bits of the last controller step(s), or-ed over one fmi2DoStep: 1 NONFINITE_INPUT, 2 CLOSURE_NOT_CONVERGED, 4 SINGULAR_JF, 8 SINGULAR_A, 16 NONFINITE_RESULT, 32 INVALID_PARAMS, 64 VELOCITY_LIMIT, 128 JOINT_LIMIT">
+      description="status bits of the last controller step(s), or-ed over one fmi2DoStep: 1 NONFINITE_INPUT, 2 CLOSURE_NOT_CONVERGED, 4 SINGULAR_JF, 8 SINGULAR_A, 16 NONFINITE_RESULT, 32 INVALID_PARAMS, 64 VELOCITY_LIMIT, 128 JOINT_LIMIT, 1024 IMPLAUSIBLE_RESULT, 2048 NOT_INITIALISED">
       <Integer/>
     </ScalarVariable>
   </ModelVariables>

@@ -347,6 +347,7 @@ class FmuController:
             self.slave.setFMUstate(state)
         finally:
             self.slave.freeFMUstate(state)
+        self.period = float(self.slave.getReal([self.parameters["period"].vrs[0]])[0])
         t = self.slave.getRealStatus(2)  # fmi2LastSuccessfulTime
         self._k = round((t - self._start) / self.period)
 

@@ -264,15 +264,15 @@ def test_step_sizes_whole_multiples_and_fmu_state(cyl: Built) -> None:
 @pytest.mark.parametrize(
     ("name", "index", "value", "reason"),
     [
-        ("w", 0, 1.5, "a mode weight must lie in [0, 1]"),
-        ("w", 2, -0.1, "a mode weight must lie in [0, 1]"),
-        ("joint_stiffness", 3, -100.0, "> 0"),
-        ("joint_weights", 1, 0.0, "> 0"),
-        ("conflict_weights", 0, -1.0, "> 0"),
-        ("damping", 0, -0.01, ">= 0"),
-        ("kp", 5, float("nan"), ">= 0"),
-        ("compliance_cylinder", 7, -1e-4, "diagonal compliance"),
-        ("compliance_cylinder", 1, float("inf"), "finite"),
+        ("w", 0, 1.5, "w must lie in [0, 1]"),
+        ("w", 2, -0.1, "w must lie in [0, 1]"),
+        ("joint_stiffness", 3, -100.0, "joint_stiffness must lie in [0.001, 1e+08]"),
+        ("joint_weights", 1, 0.0, "joint_weights must lie in [1e-06, 1e+06]"),
+        ("conflict_weights", 0, -1.0, "conflict_weights must lie in [1e-06, 1e+06]"),
+        ("damping", 0, -0.01, "damping must lie in [0, 10]"),
+        ("kp", 5, float("nan"), "kp must be >= 0 with kp * period <= 1"),
+        ("compliance_cylinder", 7, -1e-4, "[0, 1] on the diagonal"),
+        ("compliance_cylinder", 1, float("inf"), "[-1, 1] off it"),
     ],
 )
 def test_out_of_range_parameters_are_refused_and_change_nothing(
@@ -650,7 +650,7 @@ def test_fmi2_api_from_c_is_clean_and_equals_the_c_library(
         assert "ERROR SUMMARY: 0 errors" in proc.stderr, report
     assert f"driver done: {steps} steps" in proc.stderr
     assert "not a whole multiple of the controller period" in proc.stderr
-    assert "w[1] = 2 refused: a mode weight must lie in [0, 1]" in proc.stderr
+    assert "w[1] = 2 refused: w must lie in [0, 1]" in proc.stderr
     raw = out.read_bytes()
     n_get = len(vr_get)
     got = np.frombuffer(raw[: 8 * steps * n_get]).reshape(steps, n_get)

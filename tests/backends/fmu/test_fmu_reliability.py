@@ -110,3 +110,65 @@ def test_steps_of_more_than_the_maximum_periods_are_refused(cyl: Built) -> None:
         out = f.step(**x, periods=cyl.manifest_max)  # the maximum itself is a step
         assert _time(f) == pytest.approx(now + 1000 * f.period, rel=1e-12)
         assert np.all(np.isfinite(out["q_cmd_next"]))
+
+
+# --- items 1 and 4: an absurd sample, parameters that cannot work --------------------------------
+
+
+def _same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name])
+
+
+def test_an_absurd_torque_sample_is_held_by_the_fmu(cyl: Built) -> None:
+    x = inputs_at(cyl.model)
+    with FmuController(cyl.fmu) as f, FmuController(cyl.fmu) as twin:
+        _same(f.step(**x), twin.step(**x))
+        before = f.outputs_now()["q_cmd_next"]
+        bad = dict(x, tau_ext=np.where(np.arange(cyl.model.n) == 6, 1e300, 0.0))
+        out = f.step(**bad)
+        assert int(out["status"]) & 1024, out["status"]  # IMPLAUSIBLE_RESULT: held
+        np.testing.assert_array_equal(out["q_cmd_next"], before)
+        assert any("held" in m.message and "IMPLAUSIBLE_RESULT" in m.message for m in f.messages)
+        for _ in range(10):
+            _same(f.step(**x), twin.step(**x))
+
+
+@pytest.mark.parametrize(
+    ("params", "fragment"),
+    [
+        ({"kp": [1e300] * 6}, "kp[1] = 1.0000000000000001e+300 refused: kp must be >= 0 with"),
+        ({"conflict_weights": [5e-324] * 6}, "conflict_weights[1] = 4.9406564584124654e-324"),
+        ({"joint_stiffness": [1e-310] * 7}, "joint_stiffness[1]"),
+        ({"damping": [1e300]}, "damping = 1.0000000000000001e+300 refused: damping must lie in"),
+        ({"compliance_cylinder": np.diag([0, 0, 0, 3.0, 0, 0])}, "compliance_cylinder[4,4]"),
+        ({"kp": [2.0] * 6, "w": [0.5, 0.5, 0.5, 0.5, 0.5, 1.5]}, "w[6] = 1.5 refused"),
+    ],
+)
+def test_parameters_that_cannot_work_are_refused_all_or_nothing(
+    cyl: Built, params: dict, fragment: str
+) -> None:
+    x = inputs_at(cyl.model)
+    x["tau_ext"] = np.full(cyl.model.n, 0.5)
+    with FmuController(cyl.fmu) as f, FmuController(cyl.fmu) as twin:
+        _same(f.step(**x), twin.step(**x))
+        with pytest.raises(ValueError, match="nothing was changed") as err:
+            f.set_parameters(params)
+        assert fragment in str(err.value), str(err.value)
+        for _ in range(5):
+            _same(f.step(**x), twin.step(**x))
+
+
+def test_kp_and_period_are_checked_together(cyl: Built) -> None:
+    x = inputs_at(cyl.model)
+    with pytest.raises(ValueError, match=r"kp\[1\] = 5000 refused"):
+        FmuController(cyl.fmu, {"kp": [5000.0] * 6})  # 5000 * 1 ms > 1
+    with FmuController(cyl.fmu, {"period": [1e-4], "kp": [5000.0] * 6}) as f:  # one call
+        assert f.period == 1e-4
+        out = f.step(**x)
+        assert np.all(np.isfinite(out["q_cmd_next"]))
+        saved = f.snapshot()
+    with FmuController(cyl.fmu) as g:  # its period is 1 ms; the state brings its own
+        g.restore(saved)
+        assert g.period == 1e-4
+        assert np.all(np.isfinite(g.step(**x)["y"]))
