@@ -311,7 +311,10 @@ def test_velocity_limit_flags_a_taken_step(built: Built) -> None:
     c = lib.controller()
     q0 = np.array(model.spec.robot.nominal_q)
     y0 = c.step(q0)["y"].ravel()
-    for jump, flagged in ((1e-3, False), (1.0, True)):
+    # qdot_d is linear in the set-point error: a jump of 3x the limit's rate is taken (a
+    # warning), of 30x beyond what any limit allows (10x, issue 12): held
+    ratio = np.abs(lib.controller().step(q0, y_d=y0 + 1e-3)["qdot_d"].ravel() / limits).max()
+    for jump, flagged in ((1e-3 * 0.5 / ratio, False), (1e-3 * 3.0 / ratio, True)):
         c = lib.controller()
         out = c.step(q0, y_d=y0 + jump)
         status = Status(int(out["status"]))
@@ -319,6 +322,10 @@ def test_velocity_limit_flags_a_taken_step(built: Built) -> None:
         assert bool(np.any(np.abs(out["qdot_d"].ravel()) > limits)) == flagged
         assert not status & HOLDS  # a warning: the step is taken, qdot_d is not limited
         np.testing.assert_array_equal(c.q_cmd, out["q_cmd_next"].ravel())
+    c = lib.controller()
+    out = c.step(q0, y_d=y0 + 1e-3 * 30.0 / ratio)
+    assert Status(int(out["status"])) & ~Status.SINGULAR_A == Status.IMPLAUSIBLE_RESULT
+    np.testing.assert_array_equal(c.q_cmd, q0)  # not carried into the state
 
 
 def test_joint_limit_flags_a_command_outside_the_urdf_limits(built: Built) -> None:
@@ -353,7 +360,9 @@ def test_velocity_limits_from_the_spec_override_the_urdf(tmp_path: Path) -> None
     c = lib.controller()
     q0 = np.array(model.spec.robot.nominal_q)
     y0 = c.step(q0)["y"].ravel()
-    assert Status(int(c.step(q0, y_d=y0 + 1e-3)["status"])) == Status.VELOCITY_LIMIT
+    assert Status(int(c.step(q0, y_d=y0 + 1e-5)["status"])) == Status.VELOCITY_LIMIT
+    # ten times the spec's limit is beyond what any limit allows: held
+    assert Status(int(c.step(q0, y_d=y0 + 1e-3)["status"])) == Status.IMPLAUSIBLE_RESULT
 
 
 # --- status at a VKC singularity: r = 0 for the cylinder ----------------------------------------
