@@ -93,37 +93,37 @@ class CLibrary:
         self.Params = _struct(f"{p}_params", c["params"], False)
         self.Outputs = _struct(f"{p}_outputs", c["outputs"], True)
         sizes = (ctypes.c_int * 4)()
-        self.lib[f"{p}_sizes"](sizes)
+        self._function("sizes")(sizes)
         self.controller_size = int(sizes[3])
         want = [ctypes.sizeof(s) for s in (self.Inputs, self.Params, self.Outputs)]
         if list(sizes)[:3] != want:
             raise ValueError(f"struct sizes {list(sizes)[:3]} of {p} differ from {want}")
-        sha = self.lib[f"{p}_spec_sha256"]
+        sha = self._function("spec_sha256")
         sha.restype = ctypes.c_char_p
         if sha().decode() != self.manifest["spec_sha256"]:
             raise ValueError(f"{self.folder}: the library was built from another spec")
         self.spec_sha256: str = self.manifest["spec_sha256"]
 
         ctrl_p, params_p = ctypes.c_void_p, ctypes.POINTER(self.Params)
-        self._init = self.lib[f"{p}_init"]
+        self._init = self._function("init")
         self._init.argtypes = [ctrl_p, params_p, _DOUBLE_P]
-        self._set_params = self.lib[f"{p}_set_params"]
+        self._set_params = self._function("set_params")
         self._set_params.argtypes = [ctrl_p, params_p]
-        self._set_state = self.lib[f"{p}_set_state"]
+        self._set_state = self._function("set_state")
         self._set_state.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
-        self._get_state = self.lib[f"{p}_get_state"]
+        self._get_state = self._function("get_state")
         self._get_state.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
         self._get_state.restype = None
-        self._close_loop = self.lib[f"{p}_close_loop"]
+        self._close_loop = self._function("close_loop")
         self._close_loop.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
-        self._step = self.lib[f"{p}_step"]
+        self._step = self._function("step")
         self._step.argtypes = [ctrl_p, ctypes.POINTER(self.Inputs), ctypes.POINTER(self.Outputs)]
-        self._eval = self.lib[f"{p}_eval"]
+        self._eval = self._function("eval")
         self._eval.argtypes = [ctrl_p, ctypes.POINTER(_DOUBLE_P), ctypes.POINTER(_DOUBLE_P)]
-        self._params_refusal = self.lib[f"{p}_params_refusal"]
+        self._params_refusal = self._function("params_refusal")
         self._params_refusal.argtypes = [params_p, ctypes.POINTER(ctypes.c_char_p)]
         self._params_refusal.restype = ctypes.c_int
-        self._defaults = self.lib[f"{p}_default_params"]
+        self._defaults = self._function("default_params")
         self._defaults.restype = self.Params
         fns = (self._init, self._set_params, self._set_state, self._close_loop, self._step)
         for fn in (*fns, self._eval):
@@ -138,6 +138,16 @@ class CLibrary:
         ]
         self._index = {name: i for i, (name, _) in enumerate(self.inputs)}
         self._local = threading.local()
+
+    def _function(self, suffix: str) -> Any:
+        """``NAME_<suffix>`` of the library; ValueError if it has none (another generator)."""
+        try:
+            return self.lib[f"{self.name}_{suffix}"]
+        except AttributeError:
+            raise ValueError(
+                f"{self.folder}: the library has no {self.name}_{suffix}: it was built by "
+                "another version of itasc_spec; compile it again"
+            ) from None
 
     def _controller_memory(self) -> ctypes.Array[ctypes.c_double]:
         return (ctypes.c_double * (self.controller_size // 8 + 1))()
