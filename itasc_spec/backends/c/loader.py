@@ -344,9 +344,8 @@ class CController:
         q = np.ascontiguousarray(np.asarray(q, dtype=float).ravel())
         self._check_size("q", q, len(self._in_views["q"]))
         chi = np.zeros(len(self._out_views["chi_f"]))
-        status = lib._close_loop(
-            self._mem, q.ctypes.data_as(_DOUBLE_P), chi.ctypes.data_as(_DOUBLE_P)
-        )
+        work = lib._buffers().work  # this thread's: closed_loop is thread-safe, as lib(...) is
+        status = lib._close_loop(work, q.ctypes.data_as(_DOUBLE_P), chi.ctypes.data_as(_DOUBLE_P))
         if status != Status.OK:
             raise ValueError(f"{lib.name}: the loop does not close at q (start-up search)")
         y = lib(q=q, q_cmd=q, **self.params, chi_f_guess=chi)["y"].ravel()

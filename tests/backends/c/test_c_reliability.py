@@ -283,12 +283,14 @@ def test_stateless_call_and_closed_loop_are_thread_safe(built) -> None:  # type:
     def work(seed: int) -> None:
         order = np.random.default_rng(seed).permutation(len(states))
         barrier.wait()
-        for rep in range(15):
+        for _ in range(15):
             for i in order:
                 got = lib(**states[i])
                 if any(not np.array_equal(got[k], want[i][k], equal_nan=True) for k in got):
                     wrong.append(f"call {i}")
-            j = rep % len(qs)
+        barrier.wait()
+        for rep in range(40):  # one controller's closed_loop from every thread at once
+            j = (rep + seed) % len(qs)
             chi, y = c.closed_loop(qs[j])
             if not (np.array_equal(chi, want_loop[j][0]) and np.array_equal(y, want_loop[j][1])):
                 wrong.append(f"closed_loop {j}")
