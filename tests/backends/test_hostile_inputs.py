@@ -5,13 +5,18 @@ at nominal_q) is driven by tests/c/hostile_driver.c over random episodes from a 
 xorshift64*: regular states, NaN/±Inf/±1e300/±DBL_MAX/denormals in random input elements, q far
 from nominal and at or through singular configurations (stretched arm q2 = q4 = q6 = 0, elbow
 and wrist, the Euler-angle gimbal locks of the cylinder and orientation tasks, r = 0), w exactly
-0 and 1 and random, extreme in-range parameters, and out-of-range ones that init, set_params
-and set_state must refuse without changing anything. The driver checks every step in C (every
-output finite, or a HOLDS bit set and the command held) and exits 1 on a violation.
+0 and 1 and random, extreme in-range parameters (an end of a range of itasc_spec/ranges.py or
+next to it), and out-of-range ones that init, set_params and set_state must refuse without
+changing anything (set_params also another period than init's). Controllers that init never
+accepted (zero, patterned or random bytes) must refuse every step, set_params and set_state
+with NOT_INITIALISED and keep every byte. The driver checks every step in C (every output
+finite, or a HOLDS bit set and the command held; no taken step beyond QDOT_IMPLAUSIBLE) and
+exits 1 on a violation.
 
 The FMU of each spec goes through the same episodes via its fmi2 functions
 (tests/c/hostile_fmu_driver.c dlopens binaries/linux64/NAME.so as built by the FMU backend):
-also refused step sizes, values that cannot be set, FMU state save/restore, terminate/reset.
+also refused step sizes and communication points, values that cannot be set, FMU state
+save/restore, terminate/reset.
 
 Built once with -fsanitize=address,undefined -fno-sanitize-recover=all -g (ASAN_STEPS steps or
 fmi2DoSteps per spec) and once plain for valgrind --error-exitcode=1 --leak-check=full
