@@ -66,8 +66,9 @@ def solve(a: ca.SX, b: ca.SX) -> ca.SX:
     return x
 
 
-def solve_spd(a: ca.SX, b: ca.SX) -> ca.SX:
-    """x with a x = b for symmetric positive definite ``a``, by an unrolled LDLᵀ."""
+def ldl(a: ca.SX) -> tuple[list[list[ca.SX]], list[ca.SX]]:
+    """The unrolled LDLᵀ of a symmetric ``a`` (its lower triangle is read): unit lower
+    triangular L (as rows) and the pivots D."""
     n = a.shape[0]
     low = [[ca.SX(0.0)] * n for _ in range(n)]
     diag: list[ca.SX] = [ca.SX(0.0)] * n
@@ -77,6 +78,12 @@ def solve_spd(a: ca.SX, b: ca.SX) -> ca.SX:
         for i in range(j + 1, n):
             s = a[i, j] - sum((low[i][k] * low[j][k] * diag[k] for k in range(j)), ca.SX(0.0))
             low[i][j] = s / dj
+    return low, diag
+
+
+def ldl_solve(low: list[list[ca.SX]], diag: list[ca.SX], b: ca.SX) -> ca.SX:
+    """x with L D Lᵀ x = b, from the factors of :func:`ldl`."""
+    n = len(diag)
     cols = []
     for c in range(b.shape[1]):
         z: list[ca.SX] = []
@@ -87,3 +94,8 @@ def solve_spd(a: ca.SX, b: ca.SX) -> ca.SX:
             x[i] = z[i] / diag[i] - sum((low[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0.0))
         cols.append(ca.vertcat(*x))
     return ca.horzcat(*cols)
+
+
+def solve_spd(a: ca.SX, b: ca.SX) -> ca.SX:
+    """x with a x = b for symmetric positive definite ``a``, by an unrolled LDLᵀ."""
+    return ldl_solve(*ldl(a), b)
