@@ -1,23 +1,27 @@
 """Saturation in the null space (SNS) on the damped weighted solver of eq. 8, as straight-line SX.
 
-After Flacco, De Luca and Khatib (ICRA 2012, T-RO 2015); derivation and rules in docs/math.md,
-"Saturation in the null space". With ``q̇⁰`` today's solution of eq. 8 and ``ẏ* = A q̇⁰`` the
-task velocity it achieves:
+After Flacco, De Luca and Khatib (ICRA 2012, T-RO 2015); derivation in docs/math.md,
+"Saturation in the null space". With ``q̇⁰`` today's solution of eq. 8, ``ẏ* = A q̇⁰`` the task
+velocity it achieves and r = n − m the degree of redundancy:
 
-* iteration 0 is ``q̇⁰`` itself: inside the box [lb, ub] it is the result, bit for bit;
-* iteration k ≥ 1 holds the joint that limited iteration k−1 most at the bound it reached,
-  removes it from the inversion (its column out of ``A W_q⁻¹ Aᵀ``) and solves the other joints
-  for ``A q̇ = s ẏ*`` with the least W_q-weighted norm: ``q̇(s) = s a_k + b_k``;
-* every iteration's candidate is its ``q̇(s)`` with the largest s ∈ [0, 1] inside the box
-  (iteration 0: the uniform scaling ``s q̇⁰``); the result is the candidate with the largest s,
-  the first at s = 1 ending the iterations;
-* if no iteration has one (no s ≥ 0 fits: only with acceleration bounds that exclude q̇ = 0),
-  the box's point nearest to 0, s = 0.
+* ``q̇⁰`` inside the box [lb, ub] is the result, bit for bit (s = 1);
+* else iteration 0's candidate is the uniform scaling ``s q̇⁰``, and its critical joint (the one
+  whose bounds allow the least s) is the first SNS joint;
+* iterations 1 … r−1 hold the last critical joint at the bound it reaches, remove it from the
+  inversion (its column out of ``A W_q⁻¹ Aᵀ``) and solve the other joints for ``A q̇ = s ẏ*``
+  with the least W_q-weighted norm: ``q̇(s) = s a + b``, at its largest s ∈ [0, 1] in the box;
+* the last stage leaves one degree of redundancy: with the held joints fixed, the solutions are
+  ``q̇ = s a + b + t z`` (z spans the null space of the free joints' columns), and the largest s,
+  then the least W_q-norm t, are found exactly over the polygon of (s, t) the bounds allow
+  (``_plane``): for r = 1 (a 7-joint arm, a 6-D task) this is the optimum of "maximise s, then
+  minimise ‖q̇‖_{W_q}", not an approximation of it;
+* the result is the candidate with the largest s (the last stage's on a tie); a candidate is
+  clipped into the box and used only if it reproduces ``s ẏ*`` to 1e-10, so no candidate can
+  leave the box or distort the task; if none fits (no s ≥ 0: only with acceleration bounds that
+  exclude q̇ = 0), the box's point nearest to 0, s = 0.
 
-There are ``n − m`` iterations after the first (more held joints leave fewer free joints than
-task rows). A reduced set whose inversion is singular, or whose solution does not reproduce
-``s ẏ*`` to 1e-10, is not used. No branch depends on data: every iteration is computed and
-the result selected with ``if_else``, so C, the FMU and the CasADi Function compute the same.
+No branch depends on data: every stage is computed and the result selected with ``if_else``,
+so the CasADi Function, the C library and the FMU compute the same.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from itasc_spec.model.control import eq8_parts, solve_joint_velocity
 from itasc_spec.model.linalg import ldl, ldl_solve
@@ -32,13 +37,25 @@ from itasc_spec.model.linalg import ldl, ldl_solve
 DBL_MAX = 1.7976931348623157e308
 PIVOT_TOL = 1e-10  # an LDLᵀ pivot below this share of its diagonal entry: a singular set
 RESIDUAL_TOL = 1e-10  # |A q̇ − s ẏ*|₁ allowed, relative to s |ẏ*|₁ + |A q̇_N|₁
+NULL_TOL = 1e-9  # a null-space motion component below this share of the largest: not moved
+AT_BOUND = 1e-9  # a joint this close to a bound (× the box's width, at most 1e6) is saturated
 
 
 @dataclass(frozen=True)
 class SnsResult:
     qdot: ca.SX  # n×1, inside [lb, ub]
     scale: ca.SX  # 1×1, the task scaling s ∈ [0, 1]
-    saturation: ca.SX  # n×1: +1 at ub, −1 at lb (held, or limiting s), 0 free
+    saturation: ca.SX  # n×1: +1 at ub, −1 at lb, 0 free (all 0 when q̇⁰ is inside the box)
+
+
+def null_space_joint(a_nominal: np.ndarray) -> int | None:
+    """The joint that moves most in the null space of A (m×n, numeric) at the nominal pose:
+    the largest row of an orthonormal basis of ker A. None when A has no null space."""
+    m, n = a_nominal.shape
+    if n <= m:
+        return None
+    basis = np.linalg.svd(a_nominal)[2][m:]  # (n − m) × n, rows span ker A (full row rank)
+    return int(np.argmax(np.linalg.norm(basis, axis=0)))
 
 
 def select(c: ca.SX, x: ca.SX, y: ca.SX) -> ca.SX:
@@ -63,39 +80,109 @@ def _in_box(x: list[ca.SX], lb: ca.SX, ub: ca.SX) -> ca.SX:
     return _all([ca.logic_and(x[i] >= lb[i], x[i] <= ub[i]) for i in range(len(x))])
 
 
-@dataclass
-class _Candidate:
-    """q̇(s) = s a + b of one iteration, at the largest s ∈ [0, 1] inside the box."""
+def _clip(x: list[ca.SX], lb: ca.SX, ub: ca.SX) -> list[ca.SX]:
+    return [ca.fmin(ca.fmax(x[i], lb[i]), ub[i]) for i in range(len(x))]
 
-    s: ca.SX  # that s (meaningful where ``fits``)
+
+def _regular(gram: ca.SX, pivots: list[ca.SX]) -> ca.SX:
+    """Every LDLᵀ pivot of ``gram`` positive and above PIVOT_TOL of its diagonal entry."""
+    m = gram.shape[0]
+    return _all(
+        [ca.logic_and(gram[j, j] > 0, pivots[j] > PIVOT_TOL * gram[j, j]) for j in range(m)]
+    )
+
+
+def _interval(lo: ca.SX, hi: ca.SX, rate: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The s with lo ≤ s·rate ≤ hi as (largest, least): (2, −1) for any s, (−1, 2) for none."""
+    to_hi, to_lo = hi / rate, lo / rate
+    inside = ca.logic_and(lo <= 0, hi >= 0)
+    moving = rate != 0
+    return (
+        ca.if_else(moving, ca.fmax(to_hi, to_lo), 3 * inside - 1),
+        ca.if_else(moving, ca.fmin(to_hi, to_lo), 2 - 3 * inside),
+    )
+
+
+@dataclass
+class _Scaled:
+    """``s a + b`` at the largest s ∈ [0, 1] inside the box, and its critical joint."""
+
+    s: ca.SX
     fits: ca.SX  # some s ∈ [0, 1] fits
-    onehot: list[ca.SX]  # the free joint whose bounds allow the least s (1.0 / 0.0)
+    onehot: list[ca.SX]  # the joint whose bounds allow the least s (1.0 / 0.0 each)
     side: list[ca.SX]  # per joint, the bound it reaches as s grows: +1 ub, −1 lb
     has_critical: ca.SX
 
 
-def _candidate(
-    a: list[ca.SX], b: list[ca.SX], free: list[ca.SX] | None, lb: ca.SX, ub: ca.SX
-) -> _Candidate:
-    """The scaling of Flacco et al. for ``s a + b`` (held joints: free = 0, at a bound)."""
+def _scaled(a: list[ca.SX], b: list[ca.SX], lb: ca.SX, ub: ca.SX) -> _Scaled:
+    """The task scaling of Flacco et al. for ``s a + b`` (held joints: a = 0, b at a bound)."""
     n = len(a)
     s_hi, s_lo = ca.SX(1.0), ca.SX(0.0)
-    best, idx = ca.SX(2.0), ca.SX(-1.0)  # the least per-joint s below 2 (2: not limiting)
+    least, idx = ca.SX(2.0), ca.SX(-1.0)  # the least per-joint s below 2 (2: not limiting)
     side = []
     for i in range(n):
-        # a ≠ 0: s between (lb − b)/a and (ub − b)/a; a = 0: any s if lb ≤ b ≤ ub, else none
-        to_ub, to_lb = (ub[i] - b[i]) / a[i], (lb[i] - b[i]) / a[i]
-        inside = ca.logic_and(b[i] >= lb[i], b[i] <= ub[i])
-        moving = a[i] != 0 if free is None else ca.logic_and(free[i] > 0, a[i] != 0)
-        hi = ca.if_else(moving, ca.fmax(to_ub, to_lb), 3 * inside - 1)  # 2 or −1
-        lo = ca.if_else(moving, ca.fmin(to_ub, to_lb), 2 - 3 * inside)  # −1 or 2
+        hi, lo = _interval(lb[i] - b[i], ub[i] - b[i], a[i])
         s_hi, s_lo = ca.fmin(s_hi, hi), ca.fmax(s_lo, lo)
-        better = hi < best
-        best = ca.fmin(best, hi)
-        idx = idx + better * (i - idx)
+        idx = idx + (hi < least) * (i - idx)
+        least = ca.fmin(least, hi)
         side.append(ca.sign(a[i]) + (a[i] == 0) * (2 * (b[i] > ub[i]) - 1))
-    onehot = [idx == i for i in range(n)]
-    return _Candidate(s_hi, s_lo <= s_hi, onehot, side, idx >= 0)
+    return _Scaled(s_hi, s_lo <= s_hi, [idx == i for i in range(n)], side, idx >= 0)
+
+
+def _plane(
+    a: list[ca.SX], b: list[ca.SX], z: list[ca.SX], w: ca.SX, lb: ca.SX, ub: ca.SX
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The largest s ∈ [0, 1] for which some t puts ``s a + b + t z`` in the box, then the t of
+    least W-norm at that s: (s, t, whether any s fits).
+
+    Joint i with z_i ≠ 0 allows ``t ∈ [c_i − s d_i, e_i − s d_i]`` (d_i = a_i / z_i); some t
+    fits all joints iff every lower end is below every upper end: for each pair i < k,
+    ``c_i − s d_i ≤ e_k − s d_k`` and ``c_k − s d_k ≤ e_i − s d_i``, i.e.
+    ``c_k − e_i ≤ s (d_k − d_i) ≤ e_k − c_i``, an interval of s. Joint i with z_i = 0 (a held
+    joint among them, and one it moves by less than NULL_TOL of the most) bounds s alone:
+    ``lb_i ≤ s a_i + b_i ≤ ub_i``. Pairs with
+    d_k = d_i are left out; the caller's residual check catches what that could miss.
+    """
+    n = len(a)
+    s_hi, s_lo = ca.SX(1.0), ca.SX(0.0)
+    # a joint that z moves by less than this share of the most is taken as not moved by t: its
+    # component is then rounding (of a structural zero: the LWR's elbow, a joint output), and
+    # dividing by it would give t-intervals of noise
+    z_size = ca.fabs(z[0])
+    for i in range(1, n):
+        z_size = ca.fmax(z_size, ca.fabs(z[i]))
+    nz, d, c, e = [], [], [], []
+    for i in range(n):
+        lo, hi = lb[i] - b[i], ub[i] - b[i]
+        nz.append(ca.fabs(z[i]) > NULL_TOL * z_size)
+        inv = 1 / z[i]
+        up = z[i] > 0
+        d.append(a[i] * inv)
+        c.append(ca.if_else(up, lo, hi) * inv)
+        e.append(ca.if_else(up, hi, lo) * inv)
+        alone_hi, alone_lo = _interval(lo, hi, a[i])
+        s_hi = ca.fmin(s_hi, ca.if_else(nz[i], 2, alone_hi))
+        s_lo = ca.fmax(s_lo, ca.if_else(nz[i], -1, alone_lo))
+    for i in range(n):
+        for k in range(i + 1, n):
+            both = ca.logic_and(nz[i], nz[k])
+            dd = d[k] - d[i]
+            r1, r2 = (e[k] - c[i]) / dd, (c[k] - e[i]) / dd
+            s_hi = ca.fmin(s_hi, ca.if_else(both, ca.fmax(r1, r2), 2))
+            s_lo = ca.fmax(s_lo, ca.if_else(both, ca.fmin(r1, r2), -1))
+    s = s_hi
+    t_lo = t_hi = None
+    for i in range(n):
+        lo_i = ca.if_else(nz[i], c[i] - s * d[i], -DBL_MAX)
+        hi_i = ca.if_else(nz[i], e[i] - s * d[i], DBL_MAX)
+        t_lo = lo_i if t_lo is None else ca.fmax(t_lo, lo_i)
+        t_hi = hi_i if t_hi is None else ca.fmin(t_hi, hi_i)
+    # least ‖s a + b + t z‖_W over t: t = −zᵀW(s a + b) / zᵀW z, moved into [t_lo, t_hi]
+    wz = [w[i] * z[i] for i in range(n)]
+    num = sum((wz[i] * (s * a[i] + b[i]) for i in range(n)), ca.SX(0.0))
+    den = sum((wz[i] * z[i] for i in range(n)), ca.SX(0.0))
+    t = ca.fmin(ca.fmax(-num / den, t_lo), t_hi)
+    return s, t, s_lo <= s_hi
 
 
 def sns_joint_velocity(
@@ -106,8 +193,14 @@ def sns_joint_velocity(
     damping: ca.SX,
     lb: ca.SX,
     ub: ca.SX,
+    null_joint: int | None = None,
 ) -> SnsResult:
-    """The joint velocity of eq. 8 kept inside [lb, ub] by SNS (lb ≤ ub, neither NaN)."""
+    """The joint velocity of eq. 8 kept inside [lb, ub] by SNS (lb ≤ ub, neither NaN).
+
+    ``null_joint``: a joint that moves in the task's null space at the nominal pose (see
+    :func:`null_space_joint`); the last stage takes the better conditioned of its null-space
+    motion and the critical joint's (which is zero for a joint the task fixes, e.g. the LWR's
+    elbow for a 6-D task)."""
     m, n = a.shape
     eq8 = eq8_parts(a, ydot, joint_weights, conflict_weights, damping)
     qdot0 = solve_joint_velocity(a, ydot, joint_weights, conflict_weights, damping)
@@ -116,70 +209,88 @@ def sns_joint_velocity(
     target_size = _norm1(list(target.nz))
     q0 = [qdot0[i] for i in range(n)]
 
+    def exact(q: list[ca.SX], s: ca.SX, a_qn: ca.SX) -> ca.SX:
+        """A q = s ẏ* up to rounding."""
+        residual = ca.mtimes(a, ca.vertcat(*q)) - s * target
+        size = s * target_size + _norm1(list(a_qn.nz))
+        return _norm1(list(residual.nz)) <= RESIDUAL_TOL * size
+
     # the fallback: the box's point nearest to 0 (the fastest braking the bounds allow)
-    best_q = [ca.fmin(ca.fmax(ca.SX(0.0), lb[i]), ub[i]) for i in range(n)]
-    best_sat = [(ub[i] < 0) - (lb[i] > 0) for i in range(n)]
-    best_s = ca.SX(-1.0)
+    best_s, best_q = ca.SX(-1.0), _clip([ca.SX(0.0)] * n, lb, ub)
 
-    # iteration 0: q̇⁰ (taken as it is when inside the box) or its uniform scaling
+    # iteration 0: q̇⁰ (the result when inside the box) or its uniform scaling
     feasible0 = _in_box(q0, lb, ub)
-    cand = _candidate(q0, [ca.SX(0.0)] * n, None, lb, ub)
-    fits = ca.logic_and(cand.fits, _norm1(q0) <= DBL_MAX)  # q̇⁰ finite
-    best_s = ca.if_else(fits, cand.s, best_s)
-    best_q = [ca.if_else(fits, cand.s * q0[i], best_q[i]) for i in range(n)]
-    best_sat = [ca.if_else(fits, cand.onehot[i] * cand.side[i], best_sat[i]) for i in range(n)]
-    alive = ca.logic_and(ca.logic_not(feasible0), cand.has_critical)
+    crit = _scaled(q0, [ca.SX(0.0)] * n, lb, ub)
+    fits = ca.logic_and(crit.fits, _norm1(q0) <= DBL_MAX)  # q̇⁰ finite
+    best_s = ca.if_else(fits, crit.s, best_s)
+    uniform = _clip([crit.s * q for q in q0], lb, ub)
+    best_q = [ca.if_else(fits, uniform[i], best_q[i]) for i in range(n)]
+    alive = ca.logic_and(ca.logic_not(feasible0), crit.has_critical)
 
-    free = [ca.SX(1.0)] * n
-    held = [ca.SX(0.0)] * n  # signed: +1 at ub, −1 at lb
+    # the SNS iterations 1 … r−1, then the last stage, on the set of joints held so far
+    r = max(n - m, 0)
     qn = [ca.SX(0.0)] * n  # q̇_N: the held joints' velocities
     a_qn = ca.SX.zeros(m, 1)  # A q̇_N
-    gram = eq8.gram  # A diag(free / w) Aᵀ, its lower triangle read
-    for _ in range(max(n - m, 0)):
-        # hold the last iteration's critical joint at the bound it reached; take its column
-        # out of the Gram matrix and put its motion into A q̇_N
-        pick = cand.onehot
+    free = [ca.SX(1.0)] * n
+    fw = [1.0 / joint_weights[i] for i in range(n)]  # W_q⁻¹ on the free joints, 0 on held ones
+    gram = eq8.gram  # A diag(fw) Aᵀ (its lower triangle is read)
+    a_k, b_k = q0, [ca.SX(0.0)] * n  # the set's least-norm solutions: q̇(s) = s a_k + b_k
+    factors = ldl(gram) if r == 1 else None
+    for _ in range(1, r):
+        # hold the last critical joint at the bound it reached: its column out of the
+        # inversion, its motion into A q̇_N
+        pick = crit.onehot
         p = ca.vertcat(*pick)
-        bound = [ca.if_else(cand.side[i] > 0, ub[i], lb[i]) for i in range(n)]
+        bound = [ca.if_else(crit.side[i] > 0, ub[i], lb[i]) for i in range(n)]
         value = sum((pick[i] * bound[i] for i in range(1, n)), pick[0] * bound[0])
-        held = [held[i] + pick[i] * (cand.side[i] - held[i]) for i in range(n)]
         qn = [ca.if_else(pick[i], value, qn[i]) for i in range(n)]
-        free = [free[i] * (1 - pick[i]) for i in range(n)]
         column = ca.mtimes(a, p)
-        gram = gram - ca.mtimes(ca.mtimes(eq8.a_w, p), column.T)
         a_qn = a_qn + column * value
-        # the least-norm solution of A q̇ = s ẏ* with the held joints at q̇_N: s a_k + b_k
-        fw = [free[i] / joint_weights[i] for i in range(n)]
-        low, piv = ldl(gram)
-        x = ca.mtimes(a.T, ldl_solve(low, piv, ca.horzcat(target, a_qn)))
-        ak = [fw[i] * x[i, 0] for i in range(n)]
-        bk = [qn[i] - fw[i] * x[i, 1] for i in range(n)]
-        regular = _all(
-            [ca.logic_and(gram[j, j] > 0, piv[j] > PIVOT_TOL * gram[j, j]) for j in range(m)]
-        )
-        cand = _candidate(ak, bk, free, lb, ub)
-        q_k = [cand.s * ak[i] + bk[i] for i in range(n)]
-        # A q̇ − s ẏ*: zero up to rounding on a regular set
-        residual = ca.mtimes(a, ca.vertcat(*q_k)) - cand.s * target
-        exact = _norm1(list(residual.nz)) <= RESIDUAL_TOL * (
-            cand.s * target_size + _norm1(list(a_qn.nz))
-        )
-        better = _all([alive, regular, cand.fits, exact, cand.s > best_s])
-        best_s = ca.if_else(better, cand.s, best_s)
+        gram = gram - ca.mtimes(ca.mtimes(eq8.a_w, p), column.T)
+        free = [free[i] * (1 - pick[i]) for i in range(n)]
+        fw = [fw[i] * (1 - pick[i]) for i in range(n)]
+        factors = ldl(gram)
+        alive = ca.logic_and(alive, _regular(gram, factors[1]))
+        x = ca.mtimes(a.T, ldl_solve(*factors, ca.horzcat(target, a_qn)))
+        a_k = [fw[i] * x[i, 0] for i in range(n)]
+        b_k = [qn[i] - fw[i] * x[i, 1] for i in range(n)]
+        crit = _scaled(a_k, b_k, lb, ub)
+        q_k = _clip([crit.s * a_k[i] + b_k[i] for i in range(n)], lb, ub)
+        better = _all([alive, crit.fits, exact(q_k, crit.s, a_qn), crit.s > best_s])
+        best_s = ca.if_else(better, crit.s, best_s)
         best_q = [ca.if_else(better, q_k[i], best_q[i]) for i in range(n)]
-        limiting = cand.s < 1
-        best_sat = [
-            ca.if_else(better, held[i] + limiting * cand.onehot[i] * cand.side[i], best_sat[i])
-            for i in range(n)
-        ]
-        done = ca.logic_and(cand.fits, ca.logic_not(limiting))
-        alive = _all([alive, regular, cand.has_critical, ca.logic_not(done)])
+        alive = _all([alive, crit.has_critical, crit.s < 1])
+    if factors is not None:
+        # the last stage: one degree of redundancy is left, a null-space motion z (e_j
+        # projected onto the null space of the free joints' columns: A z = 0, W-orthogonal);
+        # the best (s, t) of s a_k + b_k + t z in the box
+        valid = ca.logic_and(alive, _regular(gram, factors[1]))
+        gs = [crit.onehot]
+        if null_joint is not None:
+            gs.append([free[i] if i == null_joint else ca.SX(0.0) for i in range(n)])
+        g = ca.horzcat(*[ca.vertcat(*gj) for gj in gs])
+        x = ca.mtimes(a.T, ldl_solve(*factors, ca.mtimes(a, g)))
+        zs = [[g[i, c] - fw[i] * x[i, c] for i in range(n)] for c in range(len(gs))]
+        z = zs[0]
+        if len(zs) > 1:  # ‖z‖²_W = w_j z_j: the larger, the better conditioned
+            size = [
+                sum((g[i, c] * joint_weights[i] * zs[c][i] for i in range(n)), ca.SX(0.0))
+                for c in (0, 1)
+            ]
+            z = [ca.if_else(size[1] > size[0], zs[1][i], zs[0][i]) for i in range(n)]
+        s_k, t_k, fits_k = _plane(a_k, b_k, z, joint_weights, lb, ub)
+        q_k = _clip([s_k * a_k[i] + b_k[i] + t_k * z[i] for i in range(n)], lb, ub)
+        better = _all([valid, fits_k, exact(q_k, s_k, a_qn), s_k >= best_s])
+        best_s = ca.if_else(better, s_k, best_s)
+        best_q = [ca.if_else(better, q_k[i], best_q[i]) for i in range(n)]
 
     q, sat = [], []
     for i in range(n):
         qi = ca.if_else(ca.fabs(best_q[i]) <= DBL_MAX, best_q[i], 0)
-        qi = ca.fmin(ca.fmax(qi, lb[i]), ub[i])  # rounding in s a + b
+        qi = ca.fmin(ca.fmax(qi, lb[i]), ub[i])
         q.append(select(feasible0, qdot0[i], qi))
-        sat.append(ca.if_else(feasible0, 0, best_sat[i]))
+        near = AT_BOUND * ca.fmin(ub[i] - lb[i], 1e6)
+        side = ca.if_else(qi >= ub[i] - near, 1, -(qi <= lb[i] + near))
+        sat.append(ca.if_else(feasible0, 0, side))
     scale = ca.if_else(feasible0, 1, ca.fmax(best_s, 0))
     return SnsResult(qdot=ca.vertcat(*q), scale=scale, saturation=ca.vertcat(*sat))
