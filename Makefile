@@ -2,7 +2,7 @@
 PYTHON ?= python3
 export MUJOCO_GL ?= egl
 
-.PHONY: setup setup-test run test lint
+.PHONY: setup setup-test run test lint limits-soak
 
 setup:
 	$(PYTHON) -m pip install -q -e .
@@ -24,3 +24,7 @@ lint:
 
 test: setup-test lint
 	$(PYTHON) -m pytest -q
+
+# issue 11: SNS against the LP/QP reference and 100,000 random problems per spec (a few minutes)
+limits-soak: setup-test
+	$(PYTHON) benchmarks/limits_soak.py

@@ -110,14 +110,14 @@ def _stopping_speed(d: ca.SX, period: ca.SX, accel: float) -> ca.SX:
     """The largest speed v ≥ 0 towards a limit at distance d (clamped at 0) with
     ``T v + v²/(2a) ≤ d``: the step itself, then braking at a from the next step on.
 
-    v = −aT + √(a²T² + 2ad), written as 2d / (aT + √(a²T² + 2ad)) (no cancellation); without an
+    v = −aT + √(a²T² + 2ad), written as 2ad / (aT + √(a²T² + 2ad)) (no cancellation); without an
     acceleration limit, d / T.
     """
     d = ca.fmax(d, 0)  # outside the band: no speed towards the limit
     if math.isinf(accel):
         return d / period
     at = accel * period
-    return 2 * d / (at + ca.sqrt(at * at + 2 * accel * d))
+    return 2 * accel * d / (at + ca.sqrt(at * at + 2 * accel * d))
 
 
 def joint_velocity_bounds(

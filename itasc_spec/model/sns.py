@@ -36,7 +36,8 @@ from itasc_spec.model.linalg import ldl, ldl_solve
 
 DBL_MAX = 1.7976931348623157e308
 PIVOT_TOL = 1e-10  # an LDLᵀ pivot below this share of its diagonal entry: a singular set
-RESIDUAL_TOL = 1e-10  # |A q̇ − s ẏ*|₁ allowed, relative to s |ẏ*|₁ + |A q̇_N|₁
+RESIDUAL_TOL = 1e-10  # |A q̇ − s ẏ*|₁ allowed, relative to s |ẏ*|₁ + |A q̇_N|₁ + …
+ROUNDING = 1e-3  # … + this × Σ|A||q̇|: RESIDUAL_TOL × ROUNDING = 1e-13, about 500 ulps
 NULL_TOL = 1e-9  # a null-space motion component below this share of the largest: not moved
 AT_BOUND = 1e-9  # a joint this close to a bound (× the box's width, at most 1e6) is saturated
 
@@ -209,10 +210,14 @@ def sns_joint_velocity(
     target_size = _norm1(list(target.nz))
     q0 = [qdot0[i] for i in range(n)]
 
+    column_size = [_norm1([a[r, j] for r in range(m)]) for j in range(n)]  # Σ_r |A_rj|
+
     def exact(q: list[ca.SX], s: ca.SX, a_qn: ca.SX) -> ca.SX:
-        """A q = s ẏ* up to rounding."""
+        """A q = s ẏ* up to rounding: relative to s ẏ* and A q̇_N, and at least the rounding of
+        A q itself (a task at rest, s → 0, with null-space motion)."""
         residual = ca.mtimes(a, ca.vertcat(*q)) - s * target
-        size = s * target_size + _norm1(list(a_qn.nz))
+        rounding = sum((column_size[j] * ca.fabs(q[j]) for j in range(n)), ca.SX(0.0))
+        size = s * target_size + _norm1(list(a_qn.nz)) + ROUNDING * rounding
         return _norm1(list(residual.nz)) <= RESIDUAL_TOL * size
 
     # the fallback: the box's point nearest to 0 (the fastest braking the bounds allow)

@@ -88,16 +88,19 @@ def least_norm(
     qp = proxsuite.proxqp.dense.QP(n, m, n)
     qp.settings.eps_abs = 1e-10
     qp.settings.eps_rel = 0.0
-    qp.settings.eps_primal_inf = 1e-16  # its default stops early on large ẏ as "infeasible"
+    # its default infeasibility tests stop early, at the LP's vertex, as "infeasible"
+    qp.settings.eps_primal_inf = qp.settings.eps_dual_inf = 1e-30
     qp.settings.max_iter = 100_000
     qp.init(
-        2.0 * np.diag(weights), np.zeros(n), a, target, np.eye(n), np.minimum(lb, 1e20),
-        np.maximum(ub, -1e20),
+        2.0 * np.diag(weights), np.zeros(n), a, target, np.eye(n), np.maximum(lb, -1e20),
+        np.minimum(ub, 1e20),
     )  # fmt: skip
     qp.solve()
-    if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+    x = np.array(qp.results.x)
+    scale = 1.0 + np.abs(target).max()
+    if not (np.abs(a @ x - target).max() <= 1e-8 * scale and np.all(x >= lb - 1e-8)):
         return None
-    return np.array(qp.results.x)
+    return x if np.all(x <= ub + 1e-8) else None
 
 
 def optimum(
