@@ -31,7 +31,7 @@ if str(ROOT) not in sys.path:
 
 import itasc_spec  # noqa: E402
 from itasc_spec.model.limits import joint_limits, joint_velocity_bounds  # noqa: E402
-from itasc_spec.model.sns import null_space_joint, sns_joint_velocity  # noqa: E402
+from itasc_spec.model.sns import null_space_joints, sns_joint_velocity  # noqa: E402
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, ref_problem  # noqa: E402
 from tests.model.sns_cases import Case, Problems  # noqa: E402
 from tests.reference import limits_qp as ref  # noqa: E402
@@ -55,7 +55,7 @@ def instructions(spec_path: Path) -> list[tuple[str, int]]:
         lb, ub = joint_velocity_bounds(limits, syms["q_cmd"], prev, syms["period"])
         res = sns_joint_velocity(
             expr["A"], expr["ydot_d"], syms["joint_weights"], syms["conflict_weights"],
-            syms["damping"], lb, ub, null_space_joint(a0),
+            syms["damping"], lb, ub, null_space_joints(a0),
         )  # fmt: skip
         outs = [expr[x.name] for x in model.outputs if x.name not in ("qdot_d", "q_cmd_next")]
         outs += [res.qdot, syms["q_cmd"] + syms["period"] * res.qdot, res.scale, res.saturation]
@@ -106,7 +106,7 @@ def redundancy(cases: int, seed: int) -> list[tuple[str, ...]]:
         a, y = ca.SX.sym("A", m, n), ca.SX.sym("ydot", m)
         wq, wy, lam = ca.SX.sym("wq", n), ca.SX.sym("wy", m), ca.SX.sym("damping")
         lb, ub = ca.SX.sym("lb", n), ca.SX.sym("ub", n)
-        res = sns_joint_velocity(a, y, wq, wy, lam, lb, ub, null_space_joint(a0[rows]))
+        res = sns_joint_velocity(a, y, wq, wy, lam, lb, ub, null_space_joints(a0[rows]))
         f = ca.Function("sns", [a, y, wq, wy, lam, lb, ub], [res.qdot, res.scale])
         rng = np.random.default_rng(seed)
         ratios = []

@@ -37,7 +37,7 @@ from itasc_spec.model.linalg import ldl, ldl_solve
 DBL_MAX = 1.7976931348623157e308
 PIVOT_TOL = 1e-10  # an LDLᵀ pivot below this share of its diagonal entry: a singular set
 RESIDUAL_TOL = 1e-10  # |A q̇ − s ẏ*|₁ allowed, relative to s |ẏ*|₁ + |A q̇_N|₁ + …
-ROUNDING = 1e-3  # … + this × Σ|A||q̇|: RESIDUAL_TOL × ROUNDING = 1e-13, about 500 ulps
+ROUNDING = 1e-3  # … + this × a bound of Σ|A||q̇| (RESIDUAL_TOL × ROUNDING = 1e-13: 500 ulps)
 NULL_TOL = 1e-9  # a null-space motion component below this share of the largest: not moved
 AT_BOUND = 1e-9  # a joint this close to a bound (× the box's width, at most 1e6) is saturated
 
@@ -49,14 +49,15 @@ class SnsResult:
     saturation: ca.SX  # n×1: +1 at ub, −1 at lb, 0 free (all 0 when q̇⁰ is inside the box)
 
 
-def null_space_joint(a_nominal: np.ndarray) -> int | None:
-    """The joint that moves most in the null space of A (m×n, numeric) at the nominal pose:
-    the largest row of an orthonormal basis of ker A. None when A has no null space."""
+def null_space_joints(a_nominal: np.ndarray, count: int = 2) -> tuple[int, ...]:
+    """The ``count`` joints that move most in the null space of A (m×n, numeric) at the nominal
+    pose: the largest rows of an orthonormal basis of ker A; () when A has no null space."""
     m, n = a_nominal.shape
     if n <= m:
-        return None
+        return ()
     basis = np.linalg.svd(a_nominal)[2][m:]  # (n − m) × n, rows span ker A (full row rank)
-    return int(np.argmax(np.linalg.norm(basis, axis=0)))
+    size = np.linalg.norm(basis, axis=0)
+    return tuple(int(j) for j in np.argsort(-size, kind="stable")[:count])
 
 
 def select(c: ca.SX, x: ca.SX, y: ca.SX) -> ca.SX:
@@ -172,12 +173,11 @@ def _plane(
             s_hi = ca.fmin(s_hi, ca.if_else(both, ca.fmax(r1, r2), 2))
             s_lo = ca.fmax(s_lo, ca.if_else(both, ca.fmin(r1, r2), -1))
     s = s_hi
-    t_lo = t_hi = None
-    for i in range(n):
-        lo_i = ca.if_else(nz[i], c[i] - s * d[i], -DBL_MAX)
-        hi_i = ca.if_else(nz[i], e[i] - s * d[i], DBL_MAX)
-        t_lo = lo_i if t_lo is None else ca.fmax(t_lo, lo_i)
-        t_hi = hi_i if t_hi is None else ca.fmin(t_hi, hi_i)
+    t_lo = ca.if_else(nz[0], c[0] - s * d[0], -DBL_MAX)
+    t_hi = ca.if_else(nz[0], e[0] - s * d[0], DBL_MAX)
+    for i in range(1, n):
+        t_lo = ca.fmax(t_lo, ca.if_else(nz[i], c[i] - s * d[i], -DBL_MAX))
+        t_hi = ca.fmin(t_hi, ca.if_else(nz[i], e[i] - s * d[i], DBL_MAX))
     # least ‖s a + b + t z‖_W over t: t = −zᵀW(s a + b) / zᵀW z, moved into [t_lo, t_hi]
     wz = [w[i] * z[i] for i in range(n)]
     num = sum((wz[i] * (s * a[i] + b[i]) for i in range(n)), ca.SX(0.0))
@@ -194,14 +194,14 @@ def sns_joint_velocity(
     damping: ca.SX,
     lb: ca.SX,
     ub: ca.SX,
-    null_joint: int | None = None,
+    null_joints: tuple[int, ...] = (),
 ) -> SnsResult:
     """The joint velocity of eq. 8 kept inside [lb, ub] by SNS (lb ≤ ub, neither NaN).
 
-    ``null_joint``: a joint that moves in the task's null space at the nominal pose (see
-    :func:`null_space_joint`); the last stage takes the better conditioned of its null-space
-    motion and the critical joint's (which is zero for a joint the task fixes, e.g. the LWR's
-    elbow for a 6-D task)."""
+    ``null_joints``: joints that move in the task's null space at the nominal pose
+    (:func:`null_space_joints`); the last stage uses the best conditioned of their null-space
+    motions (and of the last critical joint's, after SNS iterations or when none is given). A
+    joint the task fixes (the LWR's elbow in a 6-D task, a joint output's joint) has none."""
     m, n = a.shape
     eq8 = eq8_parts(a, ydot, joint_weights, conflict_weights, damping)
     qdot0 = solve_joint_velocity(a, ydot, joint_weights, conflict_weights, damping)
@@ -210,14 +210,15 @@ def sns_joint_velocity(
     target_size = _norm1(list(target.nz))
     q0 = [qdot0[i] for i in range(n)]
 
-    column_size = [_norm1([a[r, j] for r in range(m)]) for j in range(n)]  # Σ_r |A_rj|
+    # √(m · trace(A W_q⁻¹ Aᵀ)) bounds Σ_rj |A_rj| |q_j| / ‖q‖_W (Cauchy–Schwarz)
+    a_size = ca.sqrt(m * sum((eq8.gram[r, r] for r in range(m)), ca.SX(0.0)))
 
     def exact(q: list[ca.SX], s: ca.SX, a_qn: ca.SX) -> ca.SX:
         """A q = s ẏ* up to rounding: relative to s ẏ* and A q̇_N, and at least the rounding of
         A q itself (a task at rest, s → 0, with null-space motion)."""
         residual = ca.mtimes(a, ca.vertcat(*q)) - s * target
-        rounding = sum((column_size[j] * ca.fabs(q[j]) for j in range(n)), ca.SX(0.0))
-        size = s * target_size + _norm1(list(a_qn.nz)) + ROUNDING * rounding
+        q_size = ca.sqrt(sum((joint_weights[j] * q[j] ** 2 for j in range(n)), ca.SX(0.0)))
+        size = s * target_size + _norm1(list(a_qn.nz)) + ROUNDING * a_size * q_size
         return _norm1(list(residual.nz)) <= RESIDUAL_TOL * size
 
     # the fallback: the box's point nearest to 0 (the fastest braking the bounds allow)
@@ -230,7 +231,7 @@ def sns_joint_velocity(
     best_s = ca.if_else(fits, crit.s, best_s)
     uniform = _clip([crit.s * q for q in q0], lb, ub)
     best_q = [ca.if_else(fits, uniform[i], best_q[i]) for i in range(n)]
-    alive = ca.logic_and(ca.logic_not(feasible0), crit.has_critical)
+    alive = ca.logic_not(feasible0)
 
     # the SNS iterations 1 … r−1, then the last stage, on the set of joints held so far
     r = max(n - m, 0)
@@ -244,6 +245,7 @@ def sns_joint_velocity(
     for _ in range(1, r):
         # hold the last critical joint at the bound it reached: its column out of the
         # inversion, its motion into A q̇_N
+        alive = ca.logic_and(alive, crit.has_critical)
         pick = crit.onehot
         p = ca.vertcat(*pick)
         bound = [ca.if_else(crit.side[i] > 0, ub[i], lb[i]) for i in range(n)]
@@ -264,25 +266,28 @@ def sns_joint_velocity(
         better = _all([alive, crit.fits, exact(q_k, crit.s, a_qn), crit.s > best_s])
         best_s = ca.if_else(better, crit.s, best_s)
         best_q = [ca.if_else(better, q_k[i], best_q[i]) for i in range(n)]
-        alive = _all([alive, crit.has_critical, crit.s < 1])
+        alive = ca.logic_and(alive, crit.s < 1)
     if factors is not None:
         # the last stage: one degree of redundancy is left, a null-space motion z (e_j
         # projected onto the null space of the free joints' columns: A z = 0, W-orthogonal);
         # the best (s, t) of s a_k + b_k + t z in the box
         valid = ca.logic_and(alive, _regular(gram, factors[1]))
-        gs = [crit.onehot]
-        if null_joint is not None:
-            gs.append([free[i] if i == null_joint else ca.SX(0.0) for i in range(n)])
+        gs = [[free[i] if i == j else ca.SX(0.0) for i in range(n)] for j in null_joints]
+        if r > 1 or not gs:
+            gs.append(crit.onehot)
+            valid = ca.logic_and(valid, crit.has_critical)
         g = ca.horzcat(*[ca.vertcat(*gj) for gj in gs])
         x = ca.mtimes(a.T, ldl_solve(*factors, ca.mtimes(a, g)))
-        zs = [[g[i, c] - fw[i] * x[i, c] for i in range(n)] for c in range(len(gs))]
-        z = zs[0]
-        if len(zs) > 1:  # ‖z‖²_W = w_j z_j: the larger, the better conditioned
-            size = [
-                sum((g[i, c] * joint_weights[i] * zs[c][i] for i in range(n)), ca.SX(0.0))
-                for c in (0, 1)
-            ]
-            z = [ca.if_else(size[1] > size[0], zs[1][i], zs[0][i]) for i in range(n)]
+        z, size = None, None
+        for c in range(len(gs)):  # ‖z‖²_W = w_j z_j: the larger, the better conditioned
+            zc = [g[i, c] - fw[i] * x[i, c] for i in range(n)]
+            sc = sum((g[i, c] * joint_weights[i] * zc[i] for i in range(n)), ca.SX(0.0))
+            if z is None or size is None:
+                z, size = zc, sc
+            else:
+                z = [ca.if_else(sc > size, zc[i], z[i]) for i in range(n)]
+                size = ca.fmax(sc, size)
+        assert z is not None
         s_k, t_k, fits_k = _plane(a_k, b_k, z, joint_weights, lb, ub)
         q_k = _clip([s_k * a_k[i] + b_k[i] + t_k * z[i] for i in range(n)], lb, ub)
         better = _all([valid, fits_k, exact(q_k, s_k, a_qn), s_k >= best_s])

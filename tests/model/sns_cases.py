@@ -17,7 +17,7 @@ import numpy as np
 
 from itasc_spec.model import Model
 from itasc_spec.model.limits import JointLimits, joint_limits, joint_velocity_bounds
-from itasc_spec.model.sns import null_space_joint, sns_joint_velocity
+from itasc_spec.model.sns import null_space_joints, sns_joint_velocity
 from tests.conftest import random_state
 from tests.reference import numpy_controller as ref
 
@@ -54,12 +54,12 @@ class Problems:
         self.m, self.n = model.m, model.n
         self.limits: JointLimits = joint_limits(model.spec.robot, 0.01, accel)
         a0 = np.asarray(model.step_function()(**model.default_inputs())["A"])
-        self.null_joint = null_space_joint(a0)
+        self.null_joints = null_space_joints(a0)
         m, n = self.m, self.n
         a = ca.SX.sym("A", m, n)
         y, wq, wy = ca.SX.sym("ydot", m), ca.SX.sym("wq", n), ca.SX.sym("wy", m)
         lam, lb, ub = ca.SX.sym("damping"), ca.SX.sym("lb", n), ca.SX.sym("ub", n)
-        res = sns_joint_velocity(a, y, wq, wy, lam, lb, ub, self.null_joint)
+        res = sns_joint_velocity(a, y, wq, wy, lam, lb, ub, self.null_joints)
         self.sns = ca.Function(
             "sns", [a, y, wq, wy, lam, lb, ub], [res.qdot, res.scale, res.saturation], {"cse": True}
         )

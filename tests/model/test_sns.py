@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import itasc_spec
-from itasc_spec.model.sns import null_space_joint, sns_joint_velocity
+from itasc_spec.model.sns import null_space_joints, sns_joint_velocity
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_problem
 from tests.model.sns_cases import Case, Problems
 from tests.reference import limits_qp as ref
@@ -45,7 +45,7 @@ def test_inactive_bounds_give_todays_solution_bit_for_bit(spec_path) -> None:  #
     a0 = np.asarray(model.step_function()(**model.default_inputs())["A"])
     res = sns_joint_velocity(
         expr["A"], expr["ydot_d"], syms["joint_weights"], syms["conflict_weights"],
-        syms["damping"], lb, ub, null_space_joint(a0),
+        syms["damping"], lb, ub, null_space_joints(a0),
     )  # fmt: skip
     ins = [syms[x.name] for x in model.inputs]
     f = ca.Function("limited", [*ins, lb, ub], [res.qdot, res.scale, res.saturation])
@@ -233,7 +233,11 @@ def test_other_redundancy_degrees(m: int, rows: list[int] | None) -> None:
     y, wq, wy = ca.SX.sym("ydot", m), ca.SX.sym("wq", n), ca.SX.sym("wy", m)
     lam, lb, ub = ca.SX.sym("damping"), ca.SX.sym("lb", n), ca.SX.sym("ub", n)
     base = rng.normal(size=(m, n)) if rows is None else None
-    null = None if base is None or m >= n else null_space_joint(base)
+    if base is None:
+        a0 = np.asarray(model.step_function()(**model.default_inputs())["A"])[rows]
+        null = null_space_joints(a0)
+    else:
+        null = null_space_joints(base)
     res = sns_joint_velocity(a_sym, y, wq, wy, lam, lb, ub, null)
     f = ca.Function("sns", [a_sym, y, wq, wy, lam, lb, ub], [res.qdot, res.scale])
     p = problems(CYLINDER_SPEC) if rows is not None else None
@@ -262,14 +266,15 @@ def test_other_redundancy_degrees(m: int, rows: list[int] | None) -> None:
         assert np.mean(np.array(lp_ratio) >= 0.95) >= 0.94, np.quantile(lp_ratio, [0, 0.01, 0.05])
 
 
-def test_null_space_joint_avoids_joints_the_task_fixes() -> None:
+def test_null_space_joints_avoid_joints_the_task_fixes() -> None:
     """The LWR's elbow (joint 4) does not move in a 6-D task's null space; a joint output's
     joint (the two-task spec's lwr_joint_3) neither."""
     for spec_path, fixed in ((CYLINDER_SPEC, 3), (TWO_TASK_SPEC, 2)):
         model = itasc_spec.load(spec_path)
         a0 = np.asarray(model.step_function()(**model.default_inputs())["A"])
-        j = null_space_joint(a0)
-        assert j is not None and j != fixed
+        joints = null_space_joints(a0)
         kernel = np.linalg.svd(a0)[2][-1]
-        assert abs(kernel[fixed]) < 1e-9 < abs(kernel[j])
-    assert null_space_joint(np.eye(3)) is None
+        assert len(joints) == 2 and fixed not in joints
+        assert abs(kernel[fixed]) < 1e-9
+        assert all(abs(kernel[j]) >= np.sort(np.abs(kernel))[-2] for j in joints)
+    assert null_space_joints(np.eye(3)) == ()
