@@ -25,6 +25,7 @@ class KernelError(RuntimeError):
 # CasADi's scalar helpers that an SX Function may call, as plain C99 (prefix substituted).
 _AUX = {
     "casadi_sq": "double {p}_sq(double x) {{ return x * x; }}",
+    "casadi_fabs": "double {p}_fabs(double x) {{ return fabs(x); }}",
     "casadi_sign": "double {p}_sign(double x) {{ return x < 0.0 ? -1.0 : (x > 0.0 ? 1.0 : x); }}",
     "casadi_fmax": "double {p}_fmax(double x, double y) {{ return fmax(x, y); }}",
     "casadi_fmin": "double {p}_fmin(double x, double y) {{ return fmin(x, y); }}",
