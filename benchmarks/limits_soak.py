@@ -1,7 +1,8 @@
 """Joint limit handling (issue 11, phase 1: model/limits.py + model/sns.py), all in one run:
 
-1. the SX instructions of the step Function and of the step with bounds + SNS on its A and ẏ_d°
-   (phase 1 does not wire it in; this is the cost it will add);
+1. the instructions of the step Function and of the step with bounds + SNS on its A and ẏ_d°
+   (phase 1 does not wire it in; this is the cost it will add): CasADi's SX count, and the
+   generated C kernel's per call under callgrind (gcc -O2), when valgrind is installed;
 2. SNS against the LP-then-QP reference (tests/reference/limits_qp.py) at random states and
    set-points of each spec: s_SNS / s_opt with s_opt for ẏ_d° (the issue's comparison) and for
    ẏ* = A q̇⁰ (what SNS scales; equal to ẏ_d° when λ = 0), bounds from the URDF's velocity and
@@ -18,7 +19,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,12 +44,77 @@ DBL_MAX = 1.7976931348623157e308
 SPECS = {"cylinder_lwr": CYLINDER_SPEC, "two_task_lwr": TWO_TASK_SPEC}
 
 
-def instructions(spec_path: Path) -> list[tuple[str, int]]:
+DRIVER = r"""
+#include <math.h>
+#include <stdlib.h>
+KERNEL
+static double arg_buf[ARG_SIZE], res_buf[RES_SIZE];
+int main(int argc, char **argv) {
+    long calls = atol(argv[1]);
+    const double *arg[N_IN];
+    double *res[N_OUT];
+    long o = 0;
+    for (int i = 0; i < N_IN; ++i) { arg[i] = arg_buf + o; o += IN_SIZES[i]; }
+    o = 0;
+    for (int i = 0; i < N_OUT; ++i) { res[i] = res_buf + o; o += OUT_SIZES[i]; }
+    for (long k = 0; k < ARG_SIZE; ++k) arg_buf[k] = 0.5 + 0.01 * (double)(k % 17);
+    int iw[1];
+    double w[1];
+    for (long c = 0; c < calls; ++c) {
+        arg_buf[c % ARG_SIZE] += 1e-9;
+        PREFIX_kernel(arg, res, iw, w);
+    }
+    return res_buf[0] > 1e300;
+}
+"""
+
+
+def c_instructions(f: ca.Function, prefix: str, workdir: Path) -> int | None:
+    """Instructions per call of f's generated C kernel (gcc -O2), by callgrind: the difference
+    of 2,000 and 1,000 calls, divided by 1,000. None without valgrind or a C compiler."""
+    from itasc_spec.backends.c.kernel import dense, generate_kernel
+
+    if shutil.which("valgrind") is None or shutil.which("cc") is None:
+        return None
+    f = dense(f)
+    kernel = generate_kernel(f, prefix)
+    ins = [f.nnz_in(i) for i in range(f.n_in())]
+    outs = [f.nnz_out(i) for i in range(f.n_out())]
+    src = (
+        DRIVER.replace("KERNEL", kernel.source)
+        .replace("PREFIX_kernel", kernel.function)
+        .replace("ARG_SIZE", str(sum(ins)))
+        .replace("RES_SIZE", str(sum(outs)))
+        .replace("N_IN", str(len(ins)))
+        .replace("N_OUT", str(len(outs)))
+        .replace("IN_SIZES[i]", "((const long[]){" + ",".join(map(str, ins)) + "})[i]")
+        .replace("OUT_SIZES[i]", "((const long[]){" + ",".join(map(str, outs)) + "})[i]")
+    )
+    (workdir / f"{prefix}.c").write_text(src)
+    exe = workdir / prefix
+    subprocess.run(
+        ["cc", "-O2", "-std=c99", "-o", str(exe), str(workdir / f"{prefix}.c"), "-lm"], check=True
+    )
+    counts = []
+    for calls in (1000, 2000):
+        out = workdir / f"{prefix}.{calls}.cg"
+        subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), str(calls)],
+            check=True,
+            capture_output=True,
+        )
+        summary = [ln for ln in out.read_text().splitlines() if ln.startswith("summary:")]
+        counts.append(int(summary[0].split()[1]))
+    return (counts[1] - counts[0]) // 1000
+
+
+def instructions(spec_path: Path) -> list[tuple[str, int, int | None]]:
     model = itasc_spec.load(spec_path)
     step = model.step_function()
     syms, expr = model._symbols, model._expressions
     a0 = np.asarray(step(**model.default_inputs())["A"])
-    rows = [("step Function (today)", step.n_instructions())]
+    tmp = Path(tempfile.mkdtemp(prefix="limits_soak_"))
+    rows = [("step Function (today)", step.n_instructions(), c_instructions(step, "today", tmp))]
     for label, accel in (
         ("+ bounds + SNS", math.inf),
         ("+ bounds (with acceleration) + SNS", 20.0),
@@ -60,7 +129,9 @@ def instructions(spec_path: Path) -> list[tuple[str, int]]:
         outs = [expr[x.name] for x in model.outputs if x.name not in ("qdot_d", "q_cmd_next")]
         outs += [res.qdot, syms["q_cmd"] + syms["period"] * res.qdot, res.scale, res.saturation]
         ins = [syms[x.name] for x in model.inputs] + [prev]
-        rows.append((label, ca.Function("limited", ins, outs, {"cse": True}).n_instructions()))
+        f = ca.Function("limited", ins, outs, {"cse": True})
+        rows.append((label, f.n_instructions(), c_instructions(f, "limited", tmp)))
+    shutil.rmtree(tmp)
     return rows
 
 
@@ -196,12 +267,21 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     for name, path in SPECS.items():
         rows = instructions(path)
-        base = rows[0][1]
-        print(f"\n## {name}: SX instructions (one run)")
+        base, c_base = rows[0][1], rows[0][2]
+        print(f"\n## {name}: instructions per step, SX and C kernel (gcc -O2, callgrind), one run")
         print(
             table(
-                ("Function", "instructions", "vs today"),
-                [(label, str(v), f"{v / base - 1:+.1%}") for label, v in rows],
+                ("Function", "SX", "vs today", "C kernel", "vs today"),
+                [
+                    (
+                        label,
+                        str(v),
+                        f"{v / base - 1:+.1%}",
+                        "-" if c is None else str(c),
+                        "-" if c is None or not c_base else f"{c / c_base - 1:+.1%}",
+                    )
+                    for label, v, c in rows
+                ],
             )
         )
         t0 = time.perf_counter()
