@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+import signal
 import subprocess
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +51,8 @@ def run_tools(cmds: Sequence[Sequence[str | Path]], cwd: Path | None = None) -> 
         while pending or running:
             while pending and len(running) < jobs:
                 args = pending.pop(0)
-                running.append((args, _start(args, cwd)))
+                with _signals_deferred():  # a compiler started is a compiler tracked
+                    running.append((args, _start(args, cwd)))
             args, proc = running[0]
             stdout, stderr = proc.communicate()
             running.pop(0)
@@ -61,6 +65,33 @@ def run_tools(cmds: Sequence[Sequence[str | Path]], cwd: Path | None = None) -> 
     if failure is not None:
         raise failure
     return time.perf_counter() - start
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM recorded, and raised again on exit, in the main thread.
+
+    A signal while ``Popen`` forks and waits for the exec would raise out of it with the child
+    already running but its ``Popen`` lost, so that nobody stops it (seen: the second of two
+    compilers outlived a SIGTERM'd CLI 4 times in 8). The signal mask is not touched, so the
+    compiler itself still dies of SIGTERM.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+
+    def record(signum: int, frame: object) -> None:
+        caught.append(signum)
+
+    previous = {s: signal.signal(s, record) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+        for signum in caught:
+            signal.raise_signal(signum)
 
 
 def _start(args: list[str], cwd: Path | None) -> subprocess.Popen[str]:
