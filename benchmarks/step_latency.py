@@ -142,6 +142,7 @@ class Report:
     compile: dict[str, float] = field(default_factory=dict)
     sizes: dict[str, int] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    footprint: dict[str, dict[str, Any]] = field(default_factory=dict)  # "double, host" → …
 
 
 def _time_calls(fn: Callable[[], object], calls: int, warmup: int = 20) -> np.ndarray:
@@ -186,6 +187,7 @@ def run(
     optimize: Sequence[str] = ("-O2",),
     time_cli: bool = True,
     compare_one_piece: bool = True,
+    footprint: bool = True,
 ) -> Report:
     """Build the C controller of ``spec`` and time every way of taking one step."""
     import casadi as ca
@@ -301,6 +303,17 @@ def run(
                     f"{reference_calls} calls",
                 )
             )
+        if footprint:  # per target: double as built, and the float build
+            from itasc_spec.backends.c.emit import footprints
+            from itasc_spec.backends.c.footprint import TARGETS
+
+            every = replace(config, footprint=tuple(TARGETS))
+            for k, v in footprints(folder, name, parts, every).items():
+                report.footprint[f"double, {k}"] = v
+            single = replace(every, precision="float")
+            emit_and_build(model, work / f"{name}_float", single)
+            fp = load(work / f"{name}_float").manifest["c"]["footprint"]
+            report.footprint |= {f"float, {k}": v for k, v in fp.items()}
         code = _code_size(lib_a)
         report.sizes = {
             "controller_bytes": int(info["sizeof_controller"]),
@@ -433,6 +446,11 @@ def format_report(r: Report) -> str:
     if cli == cli:  # not NaN: measured
         target.append(f"compile {cli:.2f} s ({'meets' if cli < 2 else 'MISSES'} < 2 s)")
     lines.append("; ".join(target))
+    if r.footprint:
+        from itasc_spec.backends.c.footprint import format_table
+
+        lines += ["", "footprint (compile --footprint; libm not included):", ""]
+        lines += format_table(r.footprint)
     lines += [f"note: {n}" for n in r.notes]
     return "\n".join(lines)
 
@@ -485,6 +503,7 @@ def run_from_args(args: argparse.Namespace, modes: dict[str, str] | None = None)
             "sizes": report.sizes,
             "c": report.c_info,
             "notes": report.notes,
+            "footprint": report.footprint,
         }
         args.json.write_text(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     return 0

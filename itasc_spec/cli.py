@@ -153,6 +153,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="c, fmu: cut the kernel into pieces of about N instructions that compile in "
         "parallel (default 1000; 0: one function)",
     )
+    p.add_argument(
+        "--precision",
+        choices=("double", "float"),
+        help="c: the C type of the controller's numbers (default double; float for an FPU "
+        "without double precision, e.g. a Cortex-M4F)",
+    )
+    p.add_argument(
+        "--footprint",
+        action="store_true",
+        help="c: also compile the library for the host, a Cortex-M7 and a Cortex-M4F (these "
+        "two when arm-none-eabi-gcc is installed) and record each build's text/data/bss, "
+        "worst stack path and struct sizes in manifest.json",
+    )
     p.set_defaults(func=cmd_compile)
     p = sub.add_parser(
         "check",

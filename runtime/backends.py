@@ -10,7 +10,7 @@ from pathlib import Path
 from itasc_spec.model import Model
 from runtime.controllers import CasadiController, Controller
 
-BACKENDS = ("casadi", "c", "fmu")
+BACKENDS = ("casadi", "c", "c-float", "fmu")  # c-float: the C library built with float reals
 
 
 @functools.cache
@@ -49,12 +49,13 @@ def make_controller(model: Model, backend: str, workdir: Path) -> Controller:
     params = model.default_parameters()
     if backend == "casadi":
         return CasadiController(model.step_function(), params)
-    if backend == "c":
+    if backend in ("c", "c-float"):
         from itasc_spec.backends import c
 
-        folder = build_dir(model, workdir, "c")
+        precision = "float" if backend == "c-float" else "double"
+        folder = build_dir(model, workdir, backend)
         if not _is_built(folder, model):
-            c.emit(model, folder)
+            c.emit(model, folder, c.CConfig(precision=precision))
         controller = c.load(folder).controller(params)
         return controller
     if backend == "fmu":

@@ -19,6 +19,12 @@ extern "C" {
 
 #define CYLINDER_LWR_SPEC_SHA256 "2c45aad14858115bc4bfc7207df4cc5f5c6d18a97038f8a429dd5e2fd742759c"
 
+/* The type of every number of this controller (inputs, parameters, outputs, state, the
+ * kernel's arithmetic), from `compile --precision`. The kernel's literals and math functions
+ * are of this type too: change the precision by compiling again, not here. */
+typedef double cylinder_lwr_num;
+#define CYLINDER_LWR_PRECISION "double"
+
 /* dimensions */
 #define CYLINDER_LWR_NQ 7 /* joints */
 #define CYLINDER_LWR_NY 6 /* outputs y (rows of A) */
@@ -91,40 +97,40 @@ extern "C" {
 
 /* measured signals and setpoints of one step */
 typedef struct {
-    double q[CYLINDER_LWR_NQ]; /* measured joint positions [rad|m] */
-    double tau_ext[CYLINDER_LWR_NQ]; /* external joint torques acting on the robot [N*m|N] */
-    double y_d[CYLINDER_LWR_NY]; /* desired outputs [m|rad] */
-    double y_d_dot[CYLINDER_LWR_NY]; /* desired output velocities [m/s|rad/s] */
-    double tau_y_d[CYLINDER_LWR_NY]; /* desired generalised forces on the environment [N|N*m] */
-    double tau_y_d_dot[CYLINDER_LWR_NY]; /* their time derivatives [N/s|N*m/s] */
+    cylinder_lwr_num q[CYLINDER_LWR_NQ]; /* measured joint positions [rad|m] */
+    cylinder_lwr_num tau_ext[CYLINDER_LWR_NQ]; /* external joint torques acting on the robot [N*m|N] */
+    cylinder_lwr_num y_d[CYLINDER_LWR_NY]; /* desired outputs [m|rad] */
+    cylinder_lwr_num y_d_dot[CYLINDER_LWR_NY]; /* desired output velocities [m/s|rad/s] */
+    cylinder_lwr_num tau_y_d[CYLINDER_LWR_NY]; /* desired generalised forces on the environment [N|N*m] */
+    cylinder_lwr_num tau_y_d_dot[CYLINDER_LWR_NY]; /* their time derivatives [N/s|N*m/s] */
 } cylinder_lwr_inputs;
 
 /* run-time parameters (cylinder_lwr_default_params() holds the spec's values) */
 typedef struct {
-    double w[CYLINDER_LWR_NY]; /* mode weights of eq. 24: 0 position, (0,1) impedance, 1 force [1]; must lie in [0, 1] */
-    double kp[CYLINDER_LWR_NY]; /* feedback gains K_p [1/s]; must be >= 0 with kp * period <= 1 */
-    double conflict_weights[CYLINDER_LWR_NY]; /* W_y of the solver [1]; must lie in [1e-06, 1000000] */
-    double joint_stiffness[CYLINDER_LWR_NQ]; /* K_q of the joint impedance (eq. 12) [N*m/rad|N/m]; must lie in [0.001, 100000000] */
-    double joint_weights[CYLINDER_LWR_NQ]; /* W_q of the solver [1]; must lie in [1e-06, 1000000] */
-    double damping; /* solver damping lambda [1]; must lie in [0, 10] */
-    double period; /* controller period [s]; must lie in [1e-06, 1] */
-    double compliance_cylinder[36]; /* compliance of object 'cylinder', expressed/applied in its frame [m/N|rad/(N*m)], 6x6 column-major; must lie in [0, 1] on the diagonal and in [-1, 1] off it */
+    cylinder_lwr_num w[CYLINDER_LWR_NY]; /* mode weights of eq. 24: 0 position, (0,1) impedance, 1 force [1]; must lie in [0, 1] */
+    cylinder_lwr_num kp[CYLINDER_LWR_NY]; /* feedback gains K_p [1/s]; must be >= 0 with kp * period <= 1 */
+    cylinder_lwr_num conflict_weights[CYLINDER_LWR_NY]; /* W_y of the solver [1]; must lie in [1e-06, 1000000] */
+    cylinder_lwr_num joint_stiffness[CYLINDER_LWR_NQ]; /* K_q of the joint impedance (eq. 12) [N*m/rad|N/m]; must lie in [0.001, 100000000] */
+    cylinder_lwr_num joint_weights[CYLINDER_LWR_NQ]; /* W_q of the solver [1]; must lie in [1e-06, 1000000] */
+    cylinder_lwr_num damping; /* solver damping lambda [1]; must lie in [0, 10] */
+    cylinder_lwr_num period; /* controller period [s]; must lie in [1e-06, 1] */
+    cylinder_lwr_num compliance_cylinder[36]; /* compliance of object 'cylinder', expressed/applied in its frame [m/N|rad/(N*m)], 6x6 column-major; must lie in [0, 1] on the diagonal and in [-1, 1] off it */
 } cylinder_lwr_params;
 
 /* results of one step */
 typedef struct {
-    double qdot_d[CYLINDER_LWR_NQ]; /* desired joint velocities (eq. 8) [rad/s|m/s] */
-    double q_cmd[CYLINDER_LWR_NQ]; /* joint command q_cmd + period*qdot_d [rad|m] */
-    double chi_f[CYLINDER_LWR_NCHI]; /* feature coordinates after loop closure [m|rad] */
-    double closure_residual[CYLINDER_LWR_NT]; /* |loop-closure error| per task [m|rad] */
-    double y[CYLINDER_LWR_NY]; /* outputs [m|rad] */
-    double ydot_d[CYLINDER_LWR_NY]; /* desired output velocities of eq. 25 [m/s|rad/s] */
-    double tau_y[CYLINDER_LWR_NY]; /* generalised forces exerted on the environment [N|N*m] */
-    double C_y[CYLINDER_LWR_NY * CYLINDER_LWR_NY]; /* output compliance [m/N|rad/(N*m)], 6x6 column-major */
-    double J_vkc[CYLINDER_LWR_NCHI * 6]; /* VKC body Jacobians, stacked per task (J_f = -J_vkc) [m|rad], 6x6 column-major */
-    double A[CYLINDER_LWR_NY * CYLINDER_LWR_NQ]; /* A = C_q - C_f J_f^-1 J_q of eq. 8 [1], 6x7 column-major */
-    double jf_ratio[CYLINDER_LWR_NT]; /* Hadamard ratio |det J_f| / prod of its column norms, per task: 1 orthogonal, 0 singular [1] */
-    double a_ratio; /* Hadamard ratio sqrt(det G / prod G_ii) of the rows of A, G = A W_q^-1 A^T: 0 singular [1] */
+    cylinder_lwr_num qdot_d[CYLINDER_LWR_NQ]; /* desired joint velocities (eq. 8) [rad/s|m/s] */
+    cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ]; /* joint command q_cmd + period*qdot_d [rad|m] */
+    cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]; /* feature coordinates after loop closure [m|rad] */
+    cylinder_lwr_num closure_residual[CYLINDER_LWR_NT]; /* |loop-closure error| per task [m|rad] */
+    cylinder_lwr_num y[CYLINDER_LWR_NY]; /* outputs [m|rad] */
+    cylinder_lwr_num ydot_d[CYLINDER_LWR_NY]; /* desired output velocities of eq. 25 [m/s|rad/s] */
+    cylinder_lwr_num tau_y[CYLINDER_LWR_NY]; /* generalised forces exerted on the environment [N|N*m] */
+    cylinder_lwr_num C_y[CYLINDER_LWR_NY * CYLINDER_LWR_NY]; /* output compliance [m/N|rad/(N*m)], 6x6 column-major */
+    cylinder_lwr_num J_vkc[CYLINDER_LWR_NCHI * 6]; /* VKC body Jacobians, stacked per task (J_f = -J_vkc) [m|rad], 6x6 column-major */
+    cylinder_lwr_num A[CYLINDER_LWR_NY * CYLINDER_LWR_NQ]; /* A = C_q - C_f J_f^-1 J_q of eq. 8 [1], 6x7 column-major */
+    cylinder_lwr_num jf_ratio[CYLINDER_LWR_NT]; /* Hadamard ratio |det J_f| / prod of its column norms, per task: 1 orthogonal, 0 singular [1] */
+    cylinder_lwr_num a_ratio; /* Hadamard ratio sqrt(det G / prod G_ii) of the rows of A, G = A W_q^-1 A^T: 0 singular [1] */
     int status; /* CYLINDER_LWR_OK or a combination of the status bits */
 } cylinder_lwr_outputs;
 
@@ -136,19 +142,19 @@ typedef struct {
 typedef struct {
     unsigned ready; /* CYLINDER_LWR_READY once cylinder_lwr_init accepted it */
     cylinder_lwr_params params;
-    double q_cmd[CYLINDER_LWR_NQ]; /* state: the joint command [rad|m] */
-    double chi_f[CYLINDER_LWR_NCHI]; /* state: feature coordinates, warm start of the closure */
+    cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ]; /* state: the joint command [rad|m] */
+    cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]; /* state: feature coordinates, warm start of the closure */
     cylinder_lwr_inputs init_in; /* scratch of init */
     cylinder_lwr_outputs init_out; /* scratch of init and eval */
-    double su_chi[CYLINDER_LWR_NCHI]; /* scratch of close_loop: the search's iterate */
-    double su_next[CYLINDER_LWR_NCHI]; /* ... its next iterate */
-    double su_residual[CYLINDER_LWR_NT]; /* ... whole SE(3) residual per task [m|rad] */
-    double su_distance[CYLINDER_LWR_NT]; /* ... distance to the warm start per task */
-    double su_seed; /* ... seed index, -1 after the first Newton step */
-    const double *arg[CYLINDER_LWR_SZ_ARG];
-    double *res[CYLINDER_LWR_SZ_RES];
+    cylinder_lwr_num su_chi[CYLINDER_LWR_NCHI]; /* scratch of close_loop: the search's iterate */
+    cylinder_lwr_num su_next[CYLINDER_LWR_NCHI]; /* ... its next iterate */
+    cylinder_lwr_num su_residual[CYLINDER_LWR_NT]; /* ... whole SE(3) residual per task [m|rad] */
+    cylinder_lwr_num su_distance[CYLINDER_LWR_NT]; /* ... distance to the warm start per task */
+    cylinder_lwr_num su_seed; /* ... seed index, -1 after the first Newton step */
+    const cylinder_lwr_num *arg[CYLINDER_LWR_SZ_ARG];
+    cylinder_lwr_num *res[CYLINDER_LWR_SZ_RES];
     int iw[1]; /* max(SZ_IW, STARTUP_SZ_IW, 1) */
-    double w[350]; /* max(SZ_W, STARTUP_SZ_W, 1) */
+    cylinder_lwr_num w[350]; /* max(SZ_W, STARTUP_SZ_W, 1) */
 } cylinder_lwr_controller;
 
 /* The spec's parameter values. */
@@ -163,19 +169,19 @@ cylinder_lwr_params cylinder_lwr_default_params(void);
  * nothing was changed, and a controller never accepted stays unusable (steps refused with
  * CYLINDER_LWR_NOT_INITIALISED). Also the way to recover from a closure that no longer converges
  * (steps held with CYLINDER_LWR_CLOSURE_NOT_CONVERGED). */
-int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]);
+int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const cylinder_lwr_num q0[CYLINDER_LWR_NQ]);
 
 /* The start-up closure at q (see CYLINDER_LWR_STARTUP_SEEDS): chi_f = per task the closed branch
  * nearest the warm start, or the warm start if none closes. Returns CYLINDER_LWR_OK if every task
  * closed, else CYLINDER_LWR_CLOSURE_NOT_CONVERGED. Uses c only as work memory (up to
  * STARTUP_SEEDS * STARTUP_ITERATIONS kernel calls: for start-up, not for a control period). */
-int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]);
+int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const cylinder_lwr_num q[CYLINDER_LWR_NQ], cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]);
 
-/* The first element of p out of its range: its index in p as an array of doubles (members in
- * order, matrices column-major), and in *why (if why is not 0) a text naming the parameter and
- * its range; -1 if every element is in range. Each range is in its member's comment in
- * cylinder_lwr_params (the reasons in docs/c_backend.md); NaN and +-Inf are out of every range. An
- * object's compliance: its symmetry and definiteness are the spec's to check. */
+/* The first element of p out of its range: its index in p as an array of cylinder_lwr_num
+ * (members in order, matrices column-major), and in *why (if why is not 0) a text naming the
+ * parameter and its range; -1 if every element is in range. Each range is in its member's
+ * comment in cylinder_lwr_params (the reasons in docs/c_backend.md); NaN and +-Inf are out of every
+ * range. An object's compliance: its symmetry and definiteness are the spec's to check. */
 int cylinder_lwr_params_refusal(const cylinder_lwr_params *p, const char **why);
 
 /* Replaces the parameters between two steps; refused (CYLINDER_LWR_INVALID_PARAMS, nothing changed)
@@ -185,10 +191,10 @@ int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_param
 
 /* Overwrites the state (q_cmd and the closure's warm start chi_f); refused if non-finite
  * (CYLINDER_LWR_NONFINITE_INPUT) or not initialised (CYLINDER_LWR_NOT_INITIALISED). */
-int cylinder_lwr_set_state(cylinder_lwr_controller *c, const double q_cmd[CYLINDER_LWR_NQ], const double chi_f[CYLINDER_LWR_NCHI]);
+int cylinder_lwr_set_state(cylinder_lwr_controller *c, const cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ], const cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]);
 
 /* Copies the state out. */
-void cylinder_lwr_get_state(const cylinder_lwr_controller *c, double q_cmd[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]);
+void cylinder_lwr_get_state(const cylinder_lwr_controller *c, cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ], cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]);
 
 /* One controller period: closes the loop from the state, computes qdot_d and the next
  * q_cmd = q_cmd + period * qdot_d, and keeps q_cmd and chi_f for the next call (unless the
@@ -199,7 +205,7 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
 
 /* The CasADi step Function itself, stateless: arg/res in its order of inputs/outputs
  * (dense, column-major), using c only as work memory. Returns 0 */
-int cylinder_lwr_eval(cylinder_lwr_controller *c, const double *const *arg, double *const *res);
+int cylinder_lwr_eval(cylinder_lwr_controller *c, const cylinder_lwr_num *const *arg, cylinder_lwr_num *const *res);
 
 /* sizeof cylinder_lwr_inputs, _params, _outputs, _controller (for foreign-function loaders). */
 void cylinder_lwr_sizes(int sizes[4]);

@@ -1,8 +1,8 @@
 /* ---- part 2: capsule --------------------------------------------------------------------- */
 #if !defined(CYLINDER_LWR_PART) || CYLINDER_LWR_PART == 0
 
-int cylinder_lwr_finite(const double *x, int n);
-int cylinder_lwr_finite(const double *x, int n) {
+int cylinder_lwr_finite(const cylinder_lwr_num *x, int n);
+int cylinder_lwr_finite(const cylinder_lwr_num *x, int n) {
     /* x - x is 0 for a finite x and NaN for NaN/Inf (NaN == 0 is false); no branches */
     int ok = 1;
     int i;
@@ -89,7 +89,7 @@ cylinder_lwr_params cylinder_lwr_default_params(void) {
 
 int cylinder_lwr_params_refusal(const cylinder_lwr_params *p, const char **why) {
     int i;
-    double x;
+    cylinder_lwr_num x;
     for (i = 0; i < CYLINDER_LWR_NY; ++i) {
         x = p->w[i];
         if (!(x >= 0 && x <= 1)) {
@@ -186,7 +186,7 @@ int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_param
     return CYLINDER_LWR_OK;
 }
 
-int cylinder_lwr_set_state(cylinder_lwr_controller *c, const double q_cmd[CYLINDER_LWR_NQ], const double chi_f[CYLINDER_LWR_NCHI]) {
+int cylinder_lwr_set_state(cylinder_lwr_controller *c, const cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ], const cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]) {
     int i;
     if (c->ready != CYLINDER_LWR_READY) {
         return CYLINDER_LWR_NOT_INITIALISED;
@@ -203,7 +203,7 @@ int cylinder_lwr_set_state(cylinder_lwr_controller *c, const double q_cmd[CYLIND
     return CYLINDER_LWR_OK;
 }
 
-void cylinder_lwr_get_state(const cylinder_lwr_controller *c, double q_cmd[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]) {
+void cylinder_lwr_get_state(const cylinder_lwr_controller *c, cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ], cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]) {
     int i;
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         q_cmd[i] = c->q_cmd[i];
@@ -284,12 +284,12 @@ void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_outputs *o
     }
 }
 
-int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_LWR_NQ], double chi_f[CYLINDER_LWR_NCHI]) {
+int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const cylinder_lwr_num q[CYLINDER_LWR_NQ], cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]) {
     /* as itasc_spec.model.startup.search: every arithmetic operation is in the kernel */
-    const double ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
-    double best[CYLINDER_LWR_NT];
-    const double *arg[4];
-    double *res[3];
+    const cylinder_lwr_num ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
+    cylinder_lwr_num best[CYLINDER_LWR_NT];
+    const cylinder_lwr_num *arg[4];
+    cylinder_lwr_num *res[3];
     int s, k, i, t, closed = 1;
     arg[0] = q;
     arg[1] = c->su_chi;
@@ -308,7 +308,7 @@ int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_
         for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
             c->su_chi[i] = ws[i];
         }
-        c->su_seed = (double)s;
+        c->su_seed = (cylinder_lwr_num)s;
         for (k = 0; k < CYLINDER_LWR_STARTUP_ITERATIONS; ++k) {
             int all = 1;
             (void)cylinder_lwr_startup_kernel(arg, res, c->iw, c->w);
@@ -339,8 +339,8 @@ int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const double q[CYLINDER_
 }
 
 /* 1 if some |x[i]| is above bound[i] (NaN is not) */
-int cylinder_lwr_beyond(const double *x, const double *bound, int n);
-int cylinder_lwr_beyond(const double *x, const double *bound, int n) {
+int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num *bound, int n);
+int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num *bound, int n) {
     int i, out = 0;
     for (i = 0; i < n; ++i) {
         out |= fabs(x[i]) > bound[i];
@@ -353,27 +353,27 @@ void cylinder_lwr_not_computed(cylinder_lwr_outputs *out);
 void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
     int i;
     for (i = 0; i < CYLINDER_LWR_NT; ++i) {
-        out->closure_residual[i] = NAN;
+        out->closure_residual[i] = (cylinder_lwr_num)NAN;
     }
     for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-        out->y[i] = NAN;
+        out->y[i] = (cylinder_lwr_num)NAN;
     }
     for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-        out->tau_y[i] = NAN;
+        out->tau_y[i] = (cylinder_lwr_num)NAN;
     }
     for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NY; ++i) {
-        out->C_y[i] = NAN;
+        out->C_y[i] = (cylinder_lwr_num)NAN;
     }
     for (i = 0; i < CYLINDER_LWR_NCHI * 6; ++i) {
-        out->J_vkc[i] = NAN;
+        out->J_vkc[i] = (cylinder_lwr_num)NAN;
     }
     for (i = 0; i < CYLINDER_LWR_NY * CYLINDER_LWR_NQ; ++i) {
-        out->A[i] = NAN;
+        out->A[i] = (cylinder_lwr_num)NAN;
     }
     for (i = 0; i < CYLINDER_LWR_NT; ++i) {
-        out->jf_ratio[i] = NAN;
+        out->jf_ratio[i] = (cylinder_lwr_num)NAN;
     }
-    out->a_ratio = NAN;
+    out->a_ratio = (cylinder_lwr_num)NAN;
     (void)i;
 }
 
@@ -391,12 +391,12 @@ void cylinder_lwr_refuse(const cylinder_lwr_inputs *in, cylinder_lwr_outputs *ou
         out->ydot_d[i] = 0;
     }
     for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
-        out->chi_f[i] = NAN;
+        out->chi_f[i] = (cylinder_lwr_num)NAN;
     }
     out->status = CYLINDER_LWR_NOT_INITIALISED;
 }
 
-int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const double q0[CYLINDER_LWR_NQ]) {
+int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *params, const cylinder_lwr_num q0[CYLINDER_LWR_NQ]) {
     int i, status;
     if (params != 0 && cylinder_lwr_check_params(params) != CYLINDER_LWR_OK) {
         return CYLINDER_LWR_INVALID_PARAMS;
@@ -438,7 +438,7 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
     (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
     status |= cylinder_lwr_check(&c->init_out);
     if (status & (CYLINDER_LWR_CLOSURE_NOT_CONVERGED | CYLINDER_LWR_NONFINITE_RESULT)) {
-        const double ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
+        const cylinder_lwr_num ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
         for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
             c->chi_f[i] = ws[i];
         }
@@ -450,7 +450,7 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
 
 int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
     int i, status;
-    const double qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
+    const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
     if (c->ready != CYLINDER_LWR_READY) {
         cylinder_lwr_refuse(in, out);
         return out->status;
@@ -475,9 +475,9 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
     if (status & CYLINDER_LWR_HOLDS) {
         cylinder_lwr_hold(c, out);
     } else {
-        const double qdot_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_MAX;
-        const double q_min[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MIN;
-        const double q_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MAX;
+        const cylinder_lwr_num qdot_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_MAX;
+        const cylinder_lwr_num q_min[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MIN;
+        const cylinder_lwr_num q_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MAX;
         for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
             c->q_cmd[i] = out->q_cmd[i];
             if (fabs(out->qdot_d[i]) > qdot_max[i]) {
@@ -495,7 +495,7 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
     return status;
 }
 
-int cylinder_lwr_eval(cylinder_lwr_controller *c, const double *const *arg, double *const *res) {
+int cylinder_lwr_eval(cylinder_lwr_controller *c, const cylinder_lwr_num *const *arg, cylinder_lwr_num *const *res) {
     c->res[0] = res[0];
     c->res[1] = res[1];
     c->res[2] = res[2];

@@ -26,6 +26,7 @@
     <SourceFiles>
       <File name="cylinder_lwr.c"/>
       <File name="cylinder_lwr_fmi2.c"/>
+      <File name="link_libm.o"/>
     </SourceFiles>
   </CoSimulation>
   <UnitDefinitions>

@@ -31,15 +31,24 @@ REQUIRED_IN = ("q", "q_cmd", "chi_f_guess", "joint_weights")
 REQUIRED_OUT = ("q_cmd_next", "qdot_d", "ydot_d", "chi_f", "closure_residual", "J_vkc", "A")
 
 
-def param_check(signal: str) -> tuple[str, str]:
+def param_check(signal: str, real: str = "double") -> tuple[str, str]:
     """The C condition (on ``x``, and ``p->period`` for kp) that element ``i`` of parameter
-    ``signal`` must meet, and the range in words (:mod:`itasc_spec.ranges`). Every condition
-    is false for NaN and +-Inf: the ranges are finite."""
+    ``signal`` must meet, in literals of the C type ``real``, and the range in words
+    (:mod:`itasc_spec.ranges`). Every condition is false for NaN and +-Inf: the ranges are
+    finite.
+
+    Rounding to float is monotonic, so a value a closed bound accepts in double is accepted
+    in float too. Not so a product: kp * period of two values rounded to float can exceed 1 by
+    one float ulp where the double product is <= 1 (one kp = 1/period in twenty), so in float
+    the per-period bound is the next float above hi: whatever the spec (checked in double)
+    accepts, the float controller accepts too."""
     r = parameter_range(signal)
-    lo, hi = c_double(r.lo), c_double(r.hi)
+    lo, hi = c_literal(r.lo, real), c_literal(r.hi, real)
     low = f"x > {lo}" if r.lo_open else f"x >= {lo}"
     if r.symmetric_off_diagonal:
-        low = f"(i % 6 == i / 6 ? x >= {lo} : x >= {c_double(-r.hi)})"
+        low = f"(i % 6 == i / 6 ? x >= {lo} : x >= {c_literal(-r.hi, real)})"
+    if r.per_period and real == "float":
+        hi = c_literal(float(np.nextafter(np.float32(r.hi), np.float32(np.inf))), real)
     high = f"x * p->period <= {hi}" if r.per_period else f"x <= {hi}"
     return f"{low} && {high}", r.text(signal)
 
@@ -66,21 +75,21 @@ _C_KEYWORDS = C_KEYWORDS
 
 @dataclass(frozen=True)
 class Field:
-    """One member of a C struct: ``double NAME[SIZE];`` or ``double NAME;``."""
+    """One member of a C struct: ``NAME_num NAME[SIZE];`` or ``NAME_num NAME;``."""
 
     name: str  # C member name
     signal: str  # the step Function's input/output it carries
-    size: int  # number of doubles (column-major for matrices)
+    size: int  # number of reals (column-major for matrices)
     size_expr: str  # the array size as written in the header, e.g. "CYL_NY * CYL_NY"
-    scalar: bool  # declared as a plain double
+    scalar: bool  # declared as a plain real
     comment: str
     check: str = ""  # for parameters: the C condition on x its elements must meet
     refusal: str = ""  # … and that range in words
-    first: int = 0  # for parameters: index of its first double in NAME_params
+    first: int = 0  # for parameters: index of its first real in NAME_params
 
     @property
     def ref(self) -> str:
-        """Suffix that turns the member into a ``double *`` (``&`` for scalars)."""
+        """Prefix that turns the member into a ``NAME_num *`` (``&`` for scalars)."""
         return "&" if self.scalar else ""
 
 
@@ -109,13 +118,20 @@ class CApi:
     defaults: dict[str, tuple[str, ...]]  # parameter → C literals (column-major)
     warm_start: tuple[str, ...]
     qdot_max: tuple[str, ...]  # C literals per joint [rad/s|m/s], HUGE_VAL: no limit
-    qdot_implausible: tuple[str, ...]  # |qdot_d| beyond these is held [rad/s|m/s]
+    qdot_implausible: tuple[str, ...]  # |qdot_d| beyond these is held [rad/s|m/s] (C literals)
+    qdot_implausible_values: tuple[float, ...]  # … the values the C holds (rounded to real)
     implausible_text: str  # how they were set
     q_min: tuple[str, ...]  # position limits per joint [rad|m], ∓HUGE_VAL: none
     q_max: tuple[str, ...]
     status: tuple[tuple[str, int, str], ...]  # macro suffix, value, meaning
     holds: int  # the status bits that hold a step
     tolerances: dict[str, str]
+    real: str = "double"  # the C type of every number (NAME_num): double or float
+
+    @property
+    def suffix(self) -> str:
+        """The suffix of this precision's literals and math functions: ``f`` for float."""
+        return "f" if self.real == "float" else ""
 
     def manifest_section(self, kernel: Kernel, library: str, cflags: list[str]) -> dict[str, Any]:
         """What the loader needs: struct layouts, sizes, status bits, library name."""
@@ -136,7 +152,7 @@ class CApi:
             "extra_outputs": list(EXTRA_OUTPUTS),
             "status": {name: value for name, value, _ in self.status},
             "holds": self.holds,
-            "qdot_implausible": [float(v) for v in self.qdot_implausible],
+            "qdot_implausible": list(self.qdot_implausible_values),
             "work": {
                 "sz_arg": kernel.sz_arg,
                 "sz_res": kernel.sz_res,
@@ -148,13 +164,17 @@ class CApi:
             "kernel_instructions": kernel.n_instructions,
             "kernel_parts": kernel.parts,  # units NAME.c compiles as (-DPREFIX_PART=k)
             "cflags": cflags,
+            "precision": self.real,  # the C type of NAME_num: every struct member, the kernel
+            "real_bytes": 4 if self.real == "float" else 8,
         }
 
 
-def _limits(joints: list[dict[str, Any]], key: str, none: str) -> tuple[str, ...]:
-    """A joint limit of the manifest per joint as a C literal; ``none`` (±HUGE_VAL, math.h's
-    infinity) where the manifest has null."""
-    return tuple(none if j[key] is None else c_double(j[key]) for j in joints)
+def _limits(joints: list[dict[str, Any]], key: str, none: str, real: str) -> tuple[str, ...]:
+    """A joint limit of the manifest per joint as a C literal of type ``real``; ``none``
+    (±HUGE_VAL, or HUGE_VALF for float: math.h's infinity) where the manifest has null."""
+    if real == "float":
+        none += "F"
+    return tuple(none if j[key] is None else c_literal(j[key], real) for j in joints)
 
 
 def c_double(x: float) -> str:
@@ -164,6 +184,23 @@ def c_double(x: float) -> str:
         raise ValueError(f"cannot write the non-finite value {x} into generated C")
     text = repr(x)
     return text if any(c in text for c in ".en") else text + ".0"
+
+
+def as_real(x: float, real: str = "double") -> float:
+    """``x`` as the C type ``real`` holds it (rounded to single precision for float)."""
+    return float(np.float32(x)) if real == "float" else float(x)
+
+
+def c_literal(x: float, real: str = "double") -> str:
+    """A C literal of ``x`` of type ``real``: as :func:`c_double`, or for float the shortest
+    literal that gives the same float, with the ``f`` suffix (ValueError if ``x`` overflows)."""
+    if real != "float":
+        return c_double(x)
+    value = np.float32(x)
+    if not np.isfinite(value):
+        raise ValueError(f"cannot write {x} as a float: it is not finite in single precision")
+    text = str(value)
+    return (text if any(c in text for c in ".en") else text + ".0") + "f"
 
 
 _ASCII = {
@@ -195,6 +232,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
     prefix = data["name"]
     check_prefix(prefix)
     up = prefix.upper()
+    real = config.real
     nq, ny, nt = int(data["n_joints"]), int(data["n_outputs"]), int(data["n_tasks"])
     nchi = 6 * nt
     names_in, names_out = list(f.name_in()), list(f.name_out())
@@ -229,7 +267,7 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         unit = info.get("unit", "")
         layout = "" if shape[1] == 1 else f", {shape[0]}x{shape[1]} column-major"
         comment = f"{desc} [{unit}]{layout}" if unit else f"{desc}{layout}"
-        check, refusal = param_check(signal) if first >= 0 else ("", "")
+        check, refusal = param_check(signal, real) if first >= 0 else ("", "")
         if refusal:
             comment += f"; {refusal}"
         expr = size_expr(signal, shape)
@@ -281,8 +319,8 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         if p.signal not in data["defaults"]:
             raise ValueError(f"the manifest has no default for parameter {p.signal}")
         value = np.asarray(data["defaults"][p.signal], dtype=float).reshape(shapes[p.signal])
-        defaults[p.name] = tuple(c_double(v) for v in value.ravel(order="F"))
-    warm = tuple(c_double(v) for v in data["warm_start"])
+        defaults[p.name] = tuple(c_literal(v, real) for v in value.ravel(order="F"))
+    warm = tuple(c_literal(v, real) for v in data["warm_start"])
     joints = data["joints"]
     if len(warm) != nchi:
         raise ValueError(f"warm_start has {len(warm)} values, expected {nchi}")
@@ -317,11 +355,16 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         for s in Status.__members__.values()
     )
     tolerances = {
-        "CLOSURE_TOL": c_double(config.closure_tol),
-        "JF_RATIO_TOL": c_double(config.jf_ratio_tol),
-        "A_RATIO_TOL": c_double(config.a_ratio_tol),
-        "STARTUP_TOL": c_double(float(data["startup"]["tol"])),
+        "CLOSURE_TOL": c_literal(config.tolerance("closure_tol"), real),
+        "JF_RATIO_TOL": c_literal(config.jf_ratio_tol, real),
+        "A_RATIO_TOL": c_literal(config.a_ratio_tol, real),
+        "STARTUP_TOL": c_literal(
+            float(data["startup"]["tol"]) if config.startup_tol is None else config.startup_tol,
+            real,
+        ),
     }
+    factor, no_limit = config.implausible_factor, config.implausible_qdot
+    implausible = [no_limit if j["velocity"] is None else factor * j["velocity"] for j in joints]
     return CApi(
         prefix=prefix,
         upper=up,
@@ -338,22 +381,17 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         rows=tuple(rows),
         defaults=defaults,
         warm_start=warm,
-        qdot_max=_limits(joints, "velocity", "HUGE_VAL"),
-        qdot_implausible=tuple(
-            c_double(
-                config.implausible_qdot
-                if j["velocity"] is None
-                else config.implausible_factor * j["velocity"]
-            )
-            for j in joints
-        ),
+        qdot_max=_limits(joints, "velocity", "HUGE_VAL", real),
+        qdot_implausible=tuple(c_literal(v, real) for v in implausible),
+        qdot_implausible_values=tuple(as_real(v, real) for v in implausible),
         implausible_text=f"{config.implausible_factor:g} x the velocity limit; "
         f"{config.implausible_qdot:g} for a joint without one",
-        q_min=_limits(joints, "lower", "-HUGE_VAL"),
-        q_max=_limits(joints, "upper", "HUGE_VAL"),
+        q_min=_limits(joints, "lower", "-HUGE_VAL", real),
+        q_max=_limits(joints, "upper", "HUGE_VAL", real),
         status=status,
         holds=int(HOLDS),
         tolerances=tolerances,
+        real=real,
     )
 
 

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-# The flags every generated controller must compile cleanly with (issue 3); -Wvla on top.
+# The flags every generated controller must compile cleanly with (issue 3); -Wvla and
+# -Wdouble-promotion (no float silently computed in double: issue 14) on top.
 STRICT_WARNINGS: tuple[str, ...] = (
     "-Wall",
     "-Wextra",
@@ -14,6 +15,7 @@ STRICT_WARNINGS: tuple[str, ...] = (
     "-Wconversion",
     "-Wmissing-prototypes",
     "-Wvla",
+    "-Wdouble-promotion",
     "-Werror",
 )
 
@@ -28,6 +30,17 @@ def part_defines(prefix: str, parts: int) -> list[tuple[str, ...]]:
     if parts <= 1:
         return [()]
     return [(f"-D{part_macro(prefix)}={k}",) for k in range(parts)]
+
+
+# The C types of the generated controller's numbers (``NAME_num`` in the header).
+PRECISIONS = ("double", "float")
+# Status tolerances that depend on the precision (None in CConfig: this table's value). A float
+# step resolves a closure residual of about 1e-7 m|rad (float's epsilon times the link
+# lengths), so its closure counts as converged at 1e-5 and the start-up search's at 1e-6.
+PRECISION_TOLERANCES: dict[str, dict[str, float]] = {
+    "double": {"closure_tol": 1e-6},
+    "float": {"closure_tol": 1e-5, "startup_tol": 1e-6},
+}
 
 
 class Status(enum.IntFlag):
@@ -67,7 +80,10 @@ HOLDS = (
 class CConfig:
     """How the C backend emits and builds a controller.
 
-    Tolerances are baked into the header as macros (``NAME_CLOSURE_TOL`` …).
+    Tolerances are baked into the header as macros (``NAME_CLOSURE_TOL`` …). ``precision``
+    is the C type of every number of the controller (``double``, or ``float`` for an FPU
+    without double precision: float literals and math functions, no promotion to double);
+    the tolerances left at None take that precision's values (:data:`PRECISION_TOLERANCES`).
     """
 
     cc: str = "gcc"
@@ -75,7 +91,8 @@ class CConfig:
     optimize: tuple[str, ...] = ("-O2",)
     warnings: tuple[str, ...] = STRICT_WARNINGS
     extra_cflags: tuple[str, ...] = ()
-    closure_tol: float = 1e-6  # [m|rad] residual above which CLOSURE_NOT_CONVERGED is set
+    precision: str = "double"  # one of PRECISIONS
+    closure_tol: float | None = None  # [m|rad] residual above which CLOSURE_NOT_CONVERGED is set
     jf_ratio_tol: float = 1e-3  # Hadamard ratio |det J| / Π‖J_:,i‖ below which J_f is singular
     a_ratio_tol: float = 1e-3  # the same for the rows of A W_q^-1/2 (sqrt(det G / Π G_ii))
     # A step whose |qdot_d,i| exceeds this many times joint i's velocity limit (or, for a joint
@@ -83,10 +100,37 @@ class CConfig:
     # (IMPLAUSIBLE_RESULT), so one absurd sample cannot move q_cmd, and the state, for good.
     implausible_factor: float = 10.0
     implausible_qdot: float = 100.0
+    # [m|rad] the start-up closure's whole-SE(3) residual that counts as closed (None: the
+    # model's, itasc_spec.model.startup.TOL, in double; the float table's in float)
+    startup_tol: float | None = None
     # Kernels longer than 1.5 × this many instructions are cut into pieces of about this size,
     # each compiled as its own unit, in parallel (0: one piece). gcc's time grows faster than a
     # function's length, so this also lowers the total compile time.
     piece_size: int = 1000
+    # Targets (footprint.TARGETS: host, cortex-m7, cortex-m4f) to compile the built library
+    # for once more, recording text/data/bss, the worst stack path and the struct sizes of
+    # each in the manifest (c.footprint); a target whose compiler is missing is listed as
+    # skipped. () records none (each target costs about a second of compiling).
+    footprint: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision {self.precision!r}: expected one of {PRECISIONS}")
+        for f in fields(self):
+            if getattr(self, f.name) is None and f.name in PRECISION_TOLERANCES[self.precision]:
+                value = PRECISION_TOLERANCES[self.precision][f.name]
+                object.__setattr__(self, f.name, value)  # frozen: set once, here
+
+    @property
+    def real(self) -> str:
+        """The C type of the controller's numbers."""
+        return self.precision
+
+    def tolerance(self, name: str) -> float:
+        """A tolerance by field name, resolved for the precision (never None)."""
+        value = getattr(self, name)
+        assert value is not None, name
+        return float(value)
 
     def cflags(self) -> list[str]:
         """Compiler flags for the controller's own source (without -fPIC or sanitizers)."""

@@ -14,6 +14,7 @@ from itasc_spec.backends.c.api import CApi, ascii_text, describe
 from itasc_spec.backends.c.build import BuildResult, build
 from itasc_spec.backends.c.checks import with_checks
 from itasc_spec.backends.c.config import CConfig
+from itasc_spec.backends.c.footprint import measure, target
 from itasc_spec.backends.c.kernel import Kernel, generate_kernel
 from itasc_spec.backends.casadi.emit import write_manifest
 from itasc_spec.backends.staging import staged_dir
@@ -57,12 +58,13 @@ def render(
     config = config or CConfig()
     name = data["name"]
     checked = with_checks(f)
-    kernel = generate_kernel(checked, name, config.piece_size)
-    startup_kernel = generate_kernel(startup, f"{name}_startup")
+    kernel = generate_kernel(checked, name, config.piece_size, config.real)
+    startup_kernel = generate_kernel(startup, f"{name}_startup", 0, config.real)
     api = describe(checked, data, kernel, config)
     context = {
         "p": name,
         "P": api.upper,
+        "s": api.suffix,  # of the precision's literals and math functions: "" or "f"
         "api": api,
         "kernel": kernel,
         "startup": startup_kernel,
@@ -91,6 +93,19 @@ def render(
     return Sources(files, api, kernel, extra)
 
 
+def footprints(folder: Path, name: str, parts: int, config: CConfig) -> dict[str, Any]:
+    """Per target of ``config.footprint``: its :class:`~footprint.Footprint` as a dict, or
+    ``{"skipped": reason}`` when its compiler or binutils are not installed."""
+    out: dict[str, Any] = {}
+    for name_ in config.footprint:
+        tgt = target(name_)
+        if not tgt.available():
+            out[name_] = {"skipped": f"{tgt.cc} (and its size, nm) not installed"}
+        else:
+            out[name_] = measure(folder, name, parts, config, name_).as_dict()
+    return out
+
+
 def emit(
     model: Model, out: Path, config: CConfig | None = None, build_library: bool = True
 ) -> list[Path]:
@@ -113,9 +128,12 @@ def emit_and_build(
     with staged_dir(out) as tmp:
         for fname, text in sources.files.items():
             (tmp / fname).write_text(text, encoding="utf-8", newline="\n")
-        write_manifest(model, tmp, sources.manifest_extra)
+        extra = sources.manifest_extra
         if build_library:
             result = build(tmp, name, config, sources.kernel.parts)
+            if config.footprint:
+                extra["c"]["footprint"] = footprints(tmp, name, sources.kernel.parts, config)
+        write_manifest(model, tmp, extra)
     names = [*sources.files, "manifest.json"]
     if result is not None:
         names.append(result.shared.name)

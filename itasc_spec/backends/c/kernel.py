@@ -22,13 +22,16 @@ class KernelError(RuntimeError):
     """CasADi emitted something the embedded rules do not allow (or this module does not know)."""
 
 
-# CasADi's scalar helpers that an SX Function may call, as plain C99 (prefix substituted).
+# CasADi's scalar helpers that an SX Function may call, as plain C99 (prefix, type {r}, literal
+# suffix {f} and the math functions' suffix {f} substituted).
 _AUX = {
-    "casadi_sq": "double {p}_sq(double x) {{ return x * x; }}",
-    "casadi_fabs": "double {p}_fabs(double x) {{ return fabs(x); }}",
-    "casadi_sign": "double {p}_sign(double x) {{ return x < 0.0 ? -1.0 : (x > 0.0 ? 1.0 : x); }}",
-    "casadi_fmax": "double {p}_fmax(double x, double y) {{ return fmax(x, y); }}",
-    "casadi_fmin": "double {p}_fmin(double x, double y) {{ return fmin(x, y); }}",
+    "casadi_sq": "{r} {p}_sq({r} x) {{ return x * x; }}",
+    "casadi_fabs": "{r} {p}_fabs({r} x) {{ return fabs{f}(x); }}",
+    "casadi_sign": (
+        "{r} {p}_sign({r} x) {{ return x < 0.0{f} ? -1.0{f} : (x > 0.0{f} ? 1.0{f} : x); }}"
+    ),
+    "casadi_fmax": "{r} {p}_fmax({r} x, {r} y) {{ return fmax{f}(x, y); }}",
+    "casadi_fmin": "{r} {p}_fmin({r} x, {r} y) {{ return fmin{f}(x, y); }}",
 }
 # What a kernel body may name besides its locals aNNN, arg, res, iw, w and the helpers above.
 _MATH = {
@@ -36,7 +39,11 @@ _MATH = {
     "acosh", "atanh", "exp", "log", "log1p", "expm1", "sqrt", "pow", "fabs", "floor", "ceil",
     "fmod", "fmin", "fmax", "erf", "hypot", "copysign", "remainder", "trunc", "round",
 }  # fmt: skip
-_KEYWORDS = {"double", "int", "return", "if", "else"}
+_KEYWORDS = {"double", "float", "int", "return", "if", "else"}
+# A floating-point literal as CasADi writes it (1., 2.5e-01, 1e+20), not inside a name.
+_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
+_ANY_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)f?(?![\w.])")
+_CALL = re.compile(r"\b(" + "|".join(sorted(_MATH)) + r")\(")
 
 _SIGNATURE = (
     "static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
@@ -74,6 +81,7 @@ class Kernel:
     parts: int = 1  # translation units NAME.c is built from (the pieces of the kernel)
     n_link: int = 0  # doubles passed between pieces
     part_macro: str = ""  # PREFIX_PART: selects the unit to compile ("" for one part)
+    real: str = "double"  # the C type of its numbers (float: float literals and functions)
 
 
 def dense(f: ca.Function) -> ca.Function:
@@ -87,26 +95,31 @@ def dense(f: ca.Function) -> ca.Function:
     return ca.Function(f.name(), ins, outs, f.name_in(), f.name_out(), {"cse": True})
 
 
-def generate_kernel(f: ca.Function, prefix: str, piece_size: int = 0) -> Kernel:
+def generate_kernel(
+    f: ca.Function, prefix: str, piece_size: int = 0, real: str = "double"
+) -> Kernel:
     """CasADi C code of the SX Function ``f`` as ``PREFIX_kernel``: one function, or, if
     ``piece_size`` > 0 and ``f`` has more than 1.5 × that many instructions, pieces of about
-    ``piece_size`` instructions behind a dispatcher (see :class:`Kernel`)."""
+    ``piece_size`` instructions behind a dispatcher (see :class:`Kernel`). ``real`` is the C
+    type of its numbers: ``double``, or ``float`` with float literals and math functions."""
     if not f.is_a("SXFunction"):
         raise KernelError(f"the step Function must be an SX Function, got {f.class_name()}")
+    if real not in ("double", "float"):
+        raise KernelError(f"unknown real type {real!r}")
     f = dense(f)
     if piece_size <= 0 or f.n_instructions() <= 1.5 * piece_size:
-        return _single(f, prefix)
+        return _single(f, prefix, real)
     split = partition(f, piece_size)
-    pieces = [_single(pc.function, f"{prefix}_k{k}") for k, pc in enumerate(split.pieces)]
+    pieces = [_single(pc.function, f"{prefix}_k{k}", real) for k, pc in enumerate(split.pieces)]
     macro = part_macro(prefix)
     guard = f"#if !defined({macro}) || {macro} == {{k}}\n"
     sources = [guard.format(k=k) + code.source + "#endif\n" for k, code in enumerate(pieces)]
     fn = f"{prefix}_kernel"
-    params = "const double *const *arg, double *const *res, int *iw, double *w"
+    params = f"const {real} *const *arg, {real} *const *res, int *iw, {real} *w"
     link = ", ".join([f"arg[{i}]" for i in range(f.n_in())] + ["w"])
-    body = [f"    const double *const a[{f.n_in() + 1}] = {{{link}}};\n"]
+    body = [f"    const {real} *const a[{f.n_in() + 1}] = {{{link}}};\n"]
     for k, pc in enumerate(split.pieces[:-1]):
-        body.append(f"    double *const r{k}[1] = {{w + {pc.offset}}};\n")
+        body.append(f"    {real} *const r{k}[1] = {{w + {pc.offset}}};\n")
     for k, code in enumerate(pieces):
         res = f"r{k}" if k < len(pieces) - 1 else "res"
         call = f"{code.function}(a, {res}, iw, w + {split.n_link})"
@@ -132,10 +145,19 @@ def generate_kernel(f: ca.Function, prefix: str, piece_size: int = 0) -> Kernel:
         len(pieces),
         split.n_link,
         macro,
+        real,
     )
 
 
-def _single(f: ca.Function, prefix: str) -> Kernel:
+def to_float(body: str) -> str:
+    """A CasADi kernel body in double (``double`` locals, literals, math functions) → in float:
+    ``float`` locals, float literals (``2.5e-01f``) and the float functions (``sinf``)."""
+    body = re.sub(r"\bdouble\b", "float", body)
+    body = _LITERAL.sub(r"\1f", body)
+    return _CALL.sub(r"\1f(", body)
+
+
+def _single(f: ca.Function, prefix: str, real: str = "double") -> Kernel:
     """CasADi C code of the SX Function ``f`` (dense in and out) as one ``PREFIX_kernel``."""
     cg = ca.CodeGenerator(
         f"{prefix}_casadi",
@@ -157,13 +179,17 @@ def _single(f: ca.Function, prefix: str) -> Kernel:
     body = _DOUBLE_NOT.sub(r"(\1==0.0)", body)
     body = _DOUBLE_LOGIC.sub(r"(\1!=0.0\2\3!=0.0)", body)
     helpers = []
+    suffix = "f" if real == "float" else ""
     for name, definition in _AUX.items():
         if f"{name}(" in body:
             short = name.removeprefix("casadi_")
             body = body.replace(f"{name}(", f"{prefix}_{short}(")
-            proto = definition.format(p=prefix).split(" {", 1)[0] + ";"
-            helpers.append(f"{proto}\n{definition.format(p=prefix)}\n")
-    _check_body(body, prefix)
+            helper = definition.format(p=prefix, r=real, f=suffix)
+            proto = helper.split(" {", 1)[0] + ";"
+            helpers.append(f"{proto}\n{helper}\n")
+    if real == "float":
+        body = to_float(body)
+    _check_body(body, prefix, real)
     if not body.rstrip().endswith("return 0;"):
         raise KernelError("the kernel body does not end with 'return 0;'")
     head, _, _ = body.rstrip().rpartition("return 0;")
@@ -174,7 +200,7 @@ def _single(f: ca.Function, prefix: str) -> Kernel:
     if work["arg"] != f.n_in() or work["res"] != f.n_out():
         raise KernelError(f"unexpected arg/res work sizes {work} for {f.n_in()}/{f.n_out()}")
     fn = f"{prefix}_kernel"
-    params = "const double *const *arg, double *const *res, int *iw, double *w"
+    params = f"const {real} *const *arg, {real} *const *res, int *iw, {real} *w"
     source = "".join(helpers) + f"int {fn}({params});\n" + f"int {fn}({params}) {{\n{body}}}\n"
     version = ca.CasadiMeta.version()
     return Kernel(
@@ -187,6 +213,7 @@ def _single(f: ca.Function, prefix: str) -> Kernel:
         version,
         f.n_instructions(),
         signature,
+        real=real,
     )
 
 
@@ -195,10 +222,11 @@ def _signature(f: ca.Function) -> str:
     return str(f).removesuffix(f" {f.class_name()}")
 
 
-def _check_body(body: str, prefix: str) -> None:
-    allowed = _MATH | _KEYWORDS | {"arg", "res", "iw", "w", "mem"}
+def _check_body(body: str, prefix: str, real: str = "double") -> None:
+    math = {f"{n}f" for n in _MATH} if real == "float" else _MATH
+    allowed = math | _KEYWORDS | {"arg", "res", "iw", "w", "mem"}
     allowed |= {f"{prefix}_{n.removeprefix('casadi_')}" for n in _AUX}
-    names = set(re.findall(r"\b[A-Za-z_]\w*", body))
+    names = set(re.findall(r"\b[A-Za-z_]\w*", _ANY_LITERAL.sub("0", body)))
     unknown = sorted(n for n in names if n not in allowed and not re.fullmatch(r"a\d+", n))
     if unknown:
         raise KernelError(f"the CasADi kernel uses names outside <math.h>: {unknown[:10]}")
@@ -206,3 +234,5 @@ def _check_body(body: str, prefix: str) -> None:
         raise KernelError("the CasADi kernel uses its memory argument (a call to a sub-Function?)")
     if re.search(r"arg\[\d+\](?!\[\d+\])", body) or re.search(r"res\[\d+\](?!\[\d+\]=)", body):
         raise KernelError("the CasADi kernel accesses arg/res other than element-wise")
+    if real == "float" and (re.search(r"\bdouble\b", body) or _LITERAL.search(body)):
+        raise KernelError("the float kernel still holds a double or a literal without suffix")

@@ -9,6 +9,10 @@ returns its named outputs as NumPy arrays of the Function's shapes (like
 For closed loops that log every step, :meth:`CController.batch` returns a :class:`StepBatch`:
 one ``NAME_inputs`` and one ``NAME_outputs`` struct per step, as NumPy structured arrays, and a
 ``step(k)`` that runs ``NAME_step`` on row ``k`` in place (no copies, no allocations).
+
+A library built with ``--precision float`` has ``float`` members (the manifest's
+``c.precision``): the loader rounds what it writes into them to float and returns what it reads
+as float64 arrays of those float values; only a :class:`StepBatch`'s rows are float32.
 """
 
 from __future__ import annotations
@@ -26,35 +30,42 @@ import numpy as np
 
 from itasc_spec.backends.c.config import Status
 
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+# the manifest's c.precision → the C type of NAME_num and its NumPy dtype
+REALS: dict[str, tuple[type[ctypes.c_double] | type[ctypes.c_float], type[np.floating[Any]]]] = {
+    "double": (ctypes.c_double, np.float64),
+    "float": (ctypes.c_float, np.float32),
+}
 
 
-def _struct(name: str, fields: list[dict[str, Any]], with_status: bool) -> type[ctypes.Structure]:
+def _struct(
+    name: str, fields: list[dict[str, Any]], with_status: bool, real: Any = ctypes.c_double
+) -> type[ctypes.Structure]:
     members: list[tuple[str, Any]] = [
-        (f["name"], ctypes.c_double if f["scalar"] else ctypes.c_double * int(f["size"]))
-        for f in fields
+        (f["name"], real if f["scalar"] else real * int(f["size"])) for f in fields
     ]
     if with_status:
         members.append(("status", ctypes.c_int))
     return type(name, (ctypes.Structure,), {"_fields_": members})
 
 
-def _view(struct: ctypes.Structure, name: str) -> np.ndarray:
-    """A NumPy view of one double array member (or a 1-element view of a scalar one)."""
+def _view(struct: ctypes.Structure, name: str, real: Any = ctypes.c_double) -> np.ndarray:
+    """A NumPy view of one real array member (or a 1-element view of a scalar one)."""
     offset = getattr(type(struct), name).offset
-    size = getattr(type(struct), name).size // 8
+    size = getattr(type(struct), name).size // ctypes.sizeof(real)
     base = ctypes.addressof(struct) + offset
-    return np.ctypeslib.as_array((ctypes.c_double * size).from_address(base))
+    return np.ctypeslib.as_array((real * size).from_address(base))
 
 
-def _dtype(struct: type[ctypes.Structure], fields: list[dict[str, Any]]) -> np.dtype[Any]:
-    """A NumPy structured dtype with the layout of ``struct``: one float64 field per C member,
+def _dtype(
+    struct: type[ctypes.Structure], fields: list[dict[str, Any]], real: Any = np.float64
+) -> np.dtype[Any]:
+    """A NumPy structured dtype with the layout of ``struct``: one ``real`` field per C member,
     named by its step-Function signal (``q_cmd_next``…; scalars as 1-element fields), plus
     ``status`` (int32) if the struct has it."""
     names, formats, offsets = [], [], []
     for f in fields:
         names.append(f.get("signal", f["name"]))
-        formats.append((np.float64, (int(f["size"]),)))
+        formats.append((real, (int(f["size"]),)))
         offsets.append(getattr(struct, f["name"]).offset)
     if "status" in {name for name, *_ in struct._fields_}:  # type: ignore[misc]
         names.append("status")
@@ -89,9 +100,14 @@ class CLibrary:
         self.name: str = c["prefix"]
         self.lib = _dlopen_private(self.folder / c["library"])
         p = self.name
-        self.Inputs = _struct(f"{p}_inputs", c["inputs"], False)
-        self.Params = _struct(f"{p}_params", c["params"], False)
-        self.Outputs = _struct(f"{p}_outputs", c["outputs"], True)
+        self.precision: str = c.get("precision", "double")
+        if self.precision not in REALS:
+            raise ValueError(f"{self.folder}: unknown precision {self.precision!r} in manifest")
+        self.real, self.dtype = REALS[self.precision]
+        real_p = ctypes.POINTER(self.real)
+        self.Inputs = _struct(f"{p}_inputs", c["inputs"], False, self.real)
+        self.Params = _struct(f"{p}_params", c["params"], False, self.real)
+        self.Outputs = _struct(f"{p}_outputs", c["outputs"], True, self.real)
         sizes = (ctypes.c_int * 4)()
         self._function("sizes")(sizes)
         self.controller_size = int(sizes[3])
@@ -106,20 +122,20 @@ class CLibrary:
 
         ctrl_p, params_p = ctypes.c_void_p, ctypes.POINTER(self.Params)
         self._init = self._function("init")
-        self._init.argtypes = [ctrl_p, params_p, _DOUBLE_P]
+        self._init.argtypes = [ctrl_p, params_p, real_p]
         self._set_params = self._function("set_params")
         self._set_params.argtypes = [ctrl_p, params_p]
         self._set_state = self._function("set_state")
-        self._set_state.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
+        self._set_state.argtypes = [ctrl_p, real_p, real_p]
         self._get_state = self._function("get_state")
-        self._get_state.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
+        self._get_state.argtypes = [ctrl_p, real_p, real_p]
         self._get_state.restype = None
         self._close_loop = self._function("close_loop")
-        self._close_loop.argtypes = [ctrl_p, _DOUBLE_P, _DOUBLE_P]
+        self._close_loop.argtypes = [ctrl_p, real_p, real_p]
         self._step = self._function("step")
         self._step.argtypes = [ctrl_p, ctypes.POINTER(self.Inputs), ctypes.POINTER(self.Outputs)]
         self._eval = self._function("eval")
-        self._eval.argtypes = [ctrl_p, ctypes.POINTER(_DOUBLE_P), ctypes.POINTER(_DOUBLE_P)]
+        self._eval.argtypes = [ctrl_p, ctypes.POINTER(real_p), ctypes.POINTER(real_p)]
         self._params_refusal = self._function("params_refusal")
         self._params_refusal.argtypes = [params_p, ctypes.POINTER(ctypes.c_char_p)]
         self._params_refusal.restype = ctypes.c_int
@@ -180,12 +196,12 @@ class CLibrary:
             buf[:] = value.reshape(shape).ravel(order="F") if value.ndim == 2 else value.ravel()
         self._eval(b.work, b.arg, b.res)
         return {
-            name: b.outputs[i].reshape(shape, order="F").copy()
+            name: np.array(b.outputs[i].reshape(shape, order="F"), dtype=np.float64)
             for i, (name, shape) in enumerate(self.outputs)
         }
 
     def _refusal_index(self, params: ctypes.Structure) -> tuple[int, str]:
-        """``NAME_params_refusal``: the index of the first double out of range (-1: none) and
+        """``NAME_params_refusal``: the index of the first real out of range (-1: none) and
         the range's text."""
         why = ctypes.c_char_p()
         index = int(self._params_refusal(ctypes.byref(params), ctypes.byref(why)))
@@ -204,14 +220,11 @@ class _CallBuffers:
     and the controller memory NAME_eval works in."""
 
     def __init__(self, lib: CLibrary) -> None:
-        self.inputs = [np.zeros(r * k) for _, (r, k) in lib.inputs]
-        self.outputs = [np.zeros(r * k) for _, (r, k) in lib.outputs]
-        self.arg = (_DOUBLE_P * len(self.inputs))(
-            *[b.ctypes.data_as(_DOUBLE_P) for b in self.inputs]
-        )
-        self.res = (_DOUBLE_P * len(self.outputs))(
-            *[b.ctypes.data_as(_DOUBLE_P) for b in self.outputs]
-        )
+        real_p = ctypes.POINTER(lib.real)
+        self.inputs = [np.zeros(r * k, lib.dtype) for _, (r, k) in lib.inputs]
+        self.outputs = [np.zeros(r * k, lib.dtype) for _, (r, k) in lib.outputs]
+        self.arg = (real_p * len(self.inputs))(*[b.ctypes.data_as(real_p) for b in self.inputs])
+        self.res = (real_p * len(self.outputs))(*[b.ctypes.data_as(real_p) for b in self.outputs])
         self.work = lib._controller_memory()
 
 
@@ -220,7 +233,7 @@ def _params_dict(struct: ctypes.Structure, lib: CLibrary) -> dict[str, np.ndarra
     out = {}
     for f in lib.manifest["c"]["params"]:
         shape = shapes[f["signal"]]
-        raw = np.array(_view(struct, f["name"]))
+        raw = np.array(_view(struct, f["name"], lib.real), dtype=np.float64)
         out[f["signal"]] = raw.reshape(shape, order="F") if shape[1] > 1 else raw
     return out
 
@@ -239,8 +252,9 @@ class CController:
         self._in = lib.Inputs()
         self._out = lib.Outputs()
         c = lib.manifest["c"]
-        self._in_views = {f["name"]: _view(self._in, f["name"]) for f in c["inputs"]}
-        self._out_views = {f["signal"]: _view(self._out, f["name"]) for f in c["outputs"]}
+        real = lib.real
+        self._in_views = {f["name"]: _view(self._in, f["name"], real) for f in c["inputs"]}
+        self._out_views = {f["signal"]: _view(self._out, f["name"], real) for f in c["outputs"]}
         self._param_fields = {f["signal"]: f for f in c["params"]}
         self._shapes = dict(lib.inputs) | dict(lib.outputs)
         for f in c["outputs"]:  # the kernel's extra outputs (jf_ratio, a_ratio): columns
@@ -258,11 +272,10 @@ class CController:
         q0 succeeds). A refusal (a parameter out of range, q0 not finite) raises ValueError
         naming the value and its range, and changes nothing, in C nor here."""
         candidate = self._updated(params or {})
-        q = np.ascontiguousarray(q0, dtype=float).ravel()
+        q = np.ascontiguousarray(q0, dtype=self.lib.dtype).ravel()
         self._check_size("q0", q, len(self._in_views["q"]))
-        status = Status(
-            self.lib._init(self._mem, ctypes.byref(candidate), q.ctypes.data_as(_DOUBLE_P))
-        )
+        q_p = q.ctypes.data_as(ctypes.POINTER(self.lib.real))
+        status = Status(self.lib._init(self._mem, ctypes.byref(candidate), q_p))
         if status & Status.INVALID_PARAMS:
             raise ValueError(f"{self.lib.name}_init refused {self._refusal(candidate)}")
         if status & Status.NONFINITE_INPUT:
@@ -296,11 +309,12 @@ class CController:
         return status
 
     def set_state(self, q_cmd: Any, chi_f: Any) -> Status:
-        q = np.ascontiguousarray(q_cmd, dtype=float).ravel()
-        chi = np.ascontiguousarray(chi_f, dtype=float).ravel()
+        q = np.ascontiguousarray(q_cmd, dtype=self.lib.dtype).ravel()
+        chi = np.ascontiguousarray(chi_f, dtype=self.lib.dtype).ravel()
         self._check_size("q_cmd", q, len(self._in_views["q"]))
         self._check_size("chi_f", chi, len(self._out_views["chi_f"]))
-        args = (q.ctypes.data_as(_DOUBLE_P), chi.ctypes.data_as(_DOUBLE_P))
+        real_p = ctypes.POINTER(self.lib.real)
+        args = (q.ctypes.data_as(real_p), chi.ctypes.data_as(real_p))
         return Status(self.lib._set_state(self._mem, *args))
 
     def step(
@@ -330,7 +344,8 @@ class CController:
         out = {}
         for name, view in self._out_views.items():
             shape = self._shapes[name]
-            out[name] = view.reshape(shape, order="F").copy() if shape[1] > 1 else view.copy()
+            value = view.reshape(shape, order="F") if shape[1] > 1 else view
+            out[name] = np.array(value, dtype=np.float64)
         out["status"] = np.array(status)
         return out
 
@@ -341,13 +356,15 @@ class CController:
         ``Model.default_inputs(q)["y_d"]`` (so a C run needs no CasADi Function at all).
         ValueError if some task's loop does not close."""
         lib = self.lib
-        q = np.ascontiguousarray(np.asarray(q, dtype=float).ravel())
+        q = np.ascontiguousarray(np.asarray(q, dtype=lib.dtype).ravel())
         self._check_size("q", q, len(self._in_views["q"]))
-        chi = np.zeros(len(self._out_views["chi_f"]))
+        chi = np.zeros(len(self._out_views["chi_f"]), lib.dtype)
+        real_p = ctypes.POINTER(lib.real)
         work = lib._buffers().work  # this thread's: closed_loop is thread-safe, as lib(...) is
-        status = lib._close_loop(work, q.ctypes.data_as(_DOUBLE_P), chi.ctypes.data_as(_DOUBLE_P))
+        status = lib._close_loop(work, q.ctypes.data_as(real_p), chi.ctypes.data_as(real_p))
         if status != Status.OK:
             raise ValueError(f"{lib.name}: the loop does not close at q (start-up search)")
+        q, chi = q.astype(np.float64), chi.astype(np.float64)
         y = lib(q=q, q_cmd=q, **self.params, chi_f_guess=chi)["y"].ravel()
         return chi, y
 
@@ -379,11 +396,12 @@ class CController:
         return self._state("chi_f")
 
     def _state(self, name: str) -> np.ndarray:
-        q_cmd = np.zeros(len(self._in_views["q"]))
-        chi_f = np.zeros(len(self._out_views["chi_f"]))
-        args = (q_cmd.ctypes.data_as(_DOUBLE_P), chi_f.ctypes.data_as(_DOUBLE_P))
+        q_cmd = np.zeros(len(self._in_views["q"]), self.lib.dtype)
+        chi_f = np.zeros(len(self._out_views["chi_f"]), self.lib.dtype)
+        real_p = ctypes.POINTER(self.lib.real)
+        args = (q_cmd.ctypes.data_as(real_p), chi_f.ctypes.data_as(real_p))
         self.lib._get_state(self._mem, *args)
-        return q_cmd if name == "q_cmd" else chi_f
+        return np.array(q_cmd if name == "q_cmd" else chi_f, dtype=np.float64)
 
     def _updated(self, params: Mapping[str, Any]) -> ctypes.Structure:
         """A copy of the current parameters updated by ``params``; KeyError or ValueError for
@@ -403,7 +421,7 @@ class CController:
             if f["scalar"]:
                 setattr(candidate, f["name"], float(flat[0]))
             else:
-                _view(candidate, f["name"])[:] = flat
+                _view(candidate, f["name"], self.lib.real)[:] = flat
         return candidate
 
     def _refusal(self, params: ctypes.Structure) -> str:
@@ -413,7 +431,7 @@ class CController:
             size = int(f["size"])
             if 0 <= index < size:
                 shape = self._shapes[f["signal"]]
-                value = float(np.array(_view(params, f["name"]))[index])
+                value = float(np.array(_view(params, f["name"], self.lib.real))[index])
                 at = f"[{index % shape[0]}, {index // shape[0]}]" if shape[1] > 1 else ""
                 at = at or ("" if f["scalar"] else f"[{index}]")
                 return f"{f['signal']}{at} = {value!r}: {why}; nothing was changed"
@@ -442,8 +460,8 @@ class StepBatch:
         c = lib.manifest["c"]
         self.controller = controller
         self.steps = int(steps)
-        self.input_dtype = _dtype(lib.Inputs, c["inputs"])
-        self.output_dtype = _dtype(lib.Outputs, c["outputs"])
+        self.input_dtype = _dtype(lib.Inputs, c["inputs"], lib.dtype)
+        self.output_dtype = _dtype(lib.Outputs, c["outputs"], lib.dtype)
         self.inputs = np.zeros(self.steps, self.input_dtype)
         self.outputs = np.zeros(self.steps, self.output_dtype)
         #: (rows, cols) of every field, as in the step Function

@@ -45,6 +45,20 @@ from itasc_spec.model import Model
 TEMPLATES = Path(__file__).parent / "templates"
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # fixed: the archive is byte-identical for the same spec
+# The C math library for importers that rebuild from the FMI 2.0 SourceFiles: FMI 2.0 cannot
+# name a library (buildDescription.xml, FMI 3.0, does: <Library name="m">), and fmpy compile
+# (cmake) links what SourceFiles lists and nothing else, so a host without libm failed to load
+# the rebuilt binary (undefined symbol: sincos). A file named *.o is handed to the linker, and
+# GNU ld reads a file that is no object as a linker script: INPUT(-lm) links libm.
+LINK_LIBM = "link_libm.o"
+LINK_LIBM_SCRIPT = """\
+/* link_libm.o: a GNU ld linker script, not an object file. It is listed in the
+ * modelDescription's SourceFiles so that an FMI 2.0 importer that links the listed files
+ * (fmpy compile: cmake hands *.o files to the linker) also links the C math library, which
+ * FMI 2.0 has no other way to ask for. Linkers other than GNU ld's family (MSVC, whose C
+ * runtime holds the math functions) do not need it: leave it out of their link. */
+INPUT(-lm)
+"""
 
 
 @dataclass(frozen=True)
@@ -141,6 +155,7 @@ def render(
         )
     guid = _guid(capsule_files, variables, config)
     c_sources = [f"{name}.c", f"{name}_fmi2.c"]
+    link_inputs = [LINK_LIBM]  # FMI 2.0 SourceFiles only: see LINK_LIBM_SCRIPT
     period = float(np.asarray(data["defaults"]["period"]).ravel()[0])
     nonzero_starts = {
         b.member: [
@@ -168,6 +183,7 @@ def render(
         "generator": data["generator"],
         "casadi_version": capsule.kernel.casadi_version,
         "sources": c_sources,
+        "link_inputs": link_inputs,
         "units": variables.units(),
         "categories": list(LogCategory),
         "period": repr(period),
@@ -190,6 +206,7 @@ def render(
         **{f"sources/{k}": v for k, v in capsule_files.items()},
         f"sources/{name}_fmi2.c": env.get_template("fmi2.c.j2").render(context),
         "sources/buildDescription.xml": env.get_template("buildDescription.xml.j2").render(context),
+        f"sources/{LINK_LIBM}": LINK_LIBM_SCRIPT,
         **{f"sources/{h}": text for h, text in headers.items()},
         "documentation/licenses/fmi2-headers.txt": _license(headers["fmi2Functions.h"]),
     }

@@ -491,7 +491,7 @@ def test_benchmark_runs(built_all: dict[str, Built], tmp_path: Path) -> None:
     from benchmarks.step_latency import format_report, run
 
     report = run(CYLINDER_SPEC, steps=200, python_calls=5, casadi_calls=5, reference_calls=2,
-                 out=tmp_path, time_cli=False)  # fmt: skip
+                 out=tmp_path, time_cli=False, footprint=False)  # fmt: skip
     text = format_report(report)
     assert "cylinder_lwr_step, C loop" in text and "NumPy/Pinocchio" in text
     assert report.c_info["init_status"] == 0 and report.c_info["nonzero_status"] == 0

@@ -133,6 +133,7 @@ def test_model_description_validates_and_names_every_element(cyl: Built) -> None
     want = {"binaries/linux64/cylinder_lwr.so", "sources/cylinder_lwr.c", "sources/cylinder_lwr.h"}
     want |= {"sources/cylinder_lwr_fmi2.c", "sources/buildDescription.xml"}
     want |= {f"sources/{h}" for h in ("fmi2Functions.h", "fmi2FunctionTypes.h")}
+    want |= {"sources/link_libm.o"}  # INPUT(-lm) for fmpy compile's link
     assert want <= names and "sources/fmi2TypesPlatform.h" in names
     (config,) = read_build_description(str(cyl.fmu), validate=True)
     assert config.sourceFileSets[0].sourceFiles == ["cylinder_lwr.c", "cylinder_lwr_fmi2.c"]
@@ -210,12 +211,43 @@ def test_source_fmu_rebuilt_by_fmpy_compile(cyl: Built, tmp_path: Path) -> None:
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "linux64" in fmpy.supported_platforms(str(fmu))
+    _loads_in_a_host_without_libm(fmu, tmp_path)
     x = inputs_at(cyl.model)
     with FmuController(fmu) as rebuilt, FmuController(cyl.fmu) as ours:
         for k in range(50):
             x["tau_ext"] = np.full(cyl.model.n, 0.1 * k)
             a, b = rebuilt.step(**x), ours.step(**x)
             assert max(rel_diff(a[n], b[n]) for n in b) <= TOL
+
+
+def _loads_in_a_host_without_libm(fmu: Path, tmp_path: Path) -> None:
+    """The binary fmpy rebuilt links libm itself (sources/link_libm.o): a C host built without
+    -lm dlopens it (RTLD_NOW) and steps it. The same sources linked without that script fail
+    in this host (undefined symbol), so the check can fail."""
+    tree = tmp_path / "unzipped"
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(tree)
+    md = fmpy.read_model_description(str(fmu))
+    sources = tree / "sources"
+    host = tmp_path / "nolibm_host"
+    run_tool(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{sources}",
+              str(ROOT / "tests" / "c" / "nolibm_host.c"), "-o", str(host), "-ldl"])  # fmt: skip
+    needed = subprocess.run(["readelf", "-d", str(host)], capture_output=True, text=True,
+                            check=True).stdout  # fmt: skip
+    assert "libm.so" not in needed, needed
+    period = md.defaultExperiment.stepSize
+    rebuilt = tree / "binaries" / "linux64" / "cylinder_lwr.so"
+    without = tmp_path / "without_libm.so"
+    run_tool(["gcc", "-std=c99", "-O2", "-shared", "-fPIC", f"-I{sources}",
+              str(sources / "cylinder_lwr.c"), str(sources / "cylinder_lwr_fmi2.c"),
+              "-o", str(without)])  # fmt: skip
+    runs = {}
+    for key, binary in (("rebuilt", rebuilt), ("without", without)):
+        cmd = [str(host), str(binary), md.guid, str(period)]
+        runs[key] = subprocess.run(cmd, capture_output=True, text=True, check=False, timeout=60)
+    assert runs["rebuilt"].returncode == 0, runs["rebuilt"].stdout + runs["rebuilt"].stderr
+    assert runs["rebuilt"].stdout.startswith("ok 10 steps")
+    assert runs["without"].returncode != 0 and "undefined symbol" in runs["without"].stdout
 
 
 # --- fmi2 behaviour -------------------------------------------------------------------------
