@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from itasc_spec.errors import BuildFailure, Location, SpecError
+from itasc_spec.errors import BuildFailure, Location, SpecError, raise_errors
 
 Command = Callable[[argparse.Namespace], int]
 
@@ -61,10 +61,9 @@ def _run_checks(model, strict: bool) -> None:  # type: ignore[no-untyped-def]
     from itasc_spec.diagnostics import check_model, print_findings
 
     report = check_model(model)
-    blocking = report.blocking(strict)
-    print_findings([f for f in report.warnings if f is not blocking], sys.stderr, ("warning",))
-    if blocking is not None:
-        raise blocking.as_error()
+    failing = report.failures(strict)
+    print_findings([f for f in report.warnings if f not in failing], sys.stderr, ("warning",))
+    raise_errors(f.as_error() for f in failing)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -74,9 +73,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     report = check_model(model, parse_q(model, args.q))
     print(format_report(report))
     sys.stdout.flush()
-    blocking = report.blocking(args.strict)
-    if blocking is not None:
-        raise blocking.as_error()
+    raise_errors(f.as_error() for f in report.failures(args.strict))
     return 0
 
 
@@ -228,7 +225,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _terminate_raises():
             return int(args.func(args))
     except SpecError as exc:
-        print(f"error: {exc.one_line()}", file=sys.stderr)
+        for line in exc.lines():  # every independent error, one line each
+            print(f"error: {line}", file=sys.stderr)
         return 2
     except BuildFailure as exc:  # the compiler refused generated code: our bug, not the user's
         print(f"error: build failed: {' '.join(str(exc).splitlines())}", file=sys.stderr)

@@ -107,11 +107,13 @@ class Report:
     def warnings(self) -> list[Finding]:
         return self.of("warning")
 
+    def failures(self, strict: bool = False) -> list[Finding]:
+        """The errors (and, with ``strict``, the warnings): what makes check and compile fail."""
+        return self.errors + (self.warnings if strict else [])
+
     def blocking(self, strict: bool = False) -> Finding | None:
-        """The first error (or, with ``strict``, the first warning): what makes compile fail."""
-        for f in self.errors + (self.warnings if strict else []):
-            return f
-        return None
+        """The first of :meth:`failures`, or None."""
+        return next(iter(self.failures(strict)), None)
 
 
 # --- helpers ------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """Spec stage: YAML → validated, frozen :class:`Spec` that remembers file:line."""
 
-from itasc_spec.spec.load import load_spec, parse_mode
+from itasc_spec.spec.load import load_spec
+from itasc_spec.spec.modes import parse_mode
 from itasc_spec.spec.schema import (
     Mode,
     ObjectSpec,

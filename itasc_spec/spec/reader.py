@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 from itasc_spec.errors import Location, SpecError
 from itasc_spec.ranges import parameter_range
+from itasc_spec.spec.collect import Errors, Skipped
+from itasc_spec.spec.schema import Pose
 from itasc_spec.spec.yaml_source import Node
+
+_E = TypeVar("_E", bound=enum.Enum)
 
 
 def _type_name(value: Any) -> str:
@@ -31,15 +36,24 @@ type_name = _type_name  # "a list", "the string 'x'", ...: for messages elsewher
 class Mapping:
     """A YAML mapping whose keys are checked against the allowed set."""
 
-    def __init__(self, node: Node, key: str, allowed: Iterable[str]) -> None:
+    def __init__(
+        self, node: Node, key: str, allowed: Iterable[str], errors: Errors | None = None
+    ) -> None:
+        """Raises if ``node`` is not a mapping; an unknown key is raised too, or only recorded
+        in ``errors`` (the other keys are still read)."""
         if not isinstance(node.value, dict):
             raise SpecError(node.loc, key, f"expected a mapping, got {_type_name(node.value)}")
         self.node = node
         self.key = key
         self.allowed = tuple(allowed)
+        self.unknown: list[str] = []  # recorded unknown keys: maybe a misspelled allowed one
         for name, loc in node.key_locs.items():
             if name not in self.allowed:
-                raise SpecError(loc, self.sub(name), "unknown key", ", ".join(self.allowed))
+                err = SpecError(loc, self.sub(name), "unknown key", ", ".join(self.allowed))
+                if errors is None:
+                    raise err
+                errors.add(err)
+                self.unknown.append(name)
 
     def sub(self, name: str) -> str:
         return f"{self.key}.{name}" if self.key else name
@@ -54,8 +68,15 @@ class Mapping:
     def require(self, name: str, valid: str) -> Node:
         node = self.get(name)
         if node is None:
+            self.skip_if_unknown(name)
             raise SpecError(self.node.loc, self.sub(name), "missing required key", valid)
         return node
+
+    def skip_if_unknown(self, name: str) -> None:
+        """Before saying that key ``name`` is missing: if the mapping has an unknown key, which
+        may be ``name`` misspelled (already an error of its own), raise :class:`Skipped`."""
+        if self.unknown:
+            raise Skipped(self.node.loc, self.sub(name), "missing, after an unknown key")
 
     def key_loc(self, name: str) -> Location:
         return self.node.key_locs.get(name, self.node.loc)
@@ -145,3 +166,25 @@ def check_range(
         if rng.per_period:
             valid += f" (here, with period = {period:g} s: {name} <= {rng.hi / period:g})"
         raise SpecError(where, sub, f"{v:g} is out of the controller's range", valid)
+
+
+def as_pose(node: Node, key: str) -> Pose:
+    """``{xyz: [x, y, z], rpy: [r, p, y]}``, each part defaulting to zeros."""
+    m = Mapping(node, key, ("xyz", "rpy"))
+    xyz_node, rpy_node = m.get("xyz"), m.get("rpy")
+    xyz = (0.0, 0.0, 0.0) if xyz_node is None else as_vector(xyz_node, m.sub("xyz"), 3)
+    rpy = (0.0, 0.0, 0.0) if rpy_node is None else as_vector(rpy_node, m.sub("rpy"), 3)
+    return Pose(xyz=(xyz[0], xyz[1], xyz[2]), rpy=(rpy[0], rpy[1], rpy[2]))
+
+
+def as_choice(
+    m: Mapping, name: str, key: str, kind: type[_E], what: str, valid: str
+) -> tuple[_E, Node]:
+    """The required string ``name`` of ``m`` as a member of the enum ``kind`` (and its node);
+    otherwise a SpecError "unknown WHAT 'text'" naming the valid values."""
+    node = m.require(name, valid)
+    text = as_str(node, key, valid)
+    try:
+        return kind(text), node
+    except ValueError:
+        raise SpecError(node.loc, key, f"unknown {what} '{text}'", valid) from None

@@ -148,6 +148,18 @@ class Spec:
     solver: SolverSpec
     control: ControlSpec
     overrides: tuple[str, ...] = field(default=())
+    # where each key was written (robot.tool.rpy[0] → file:line:col), for later checks
+    locations: dict[str, Location] = field(default_factory=dict, compare=False, repr=False)
+
+    def where(self, key: str) -> Location:
+        """The location of ``key``, else of the nearest enclosing key that was written, else
+        the file (a default value was not written anywhere)."""
+        while key:
+            if key in self.locations:
+                return self.locations[key]
+            cut = max(key.rfind("."), key.rfind("["))
+            key = key[:cut] if cut > 0 else ""
+        return Location(self.source)
 
     @property
     def outputs(self) -> tuple[OutputSpec, ...]:

@@ -121,6 +121,22 @@ def _convert_node(file: str, node: yaml.Node, loc: Location, budget: _Budget, pa
     return Node(_construct(file, node), loc)
 
 
+def key_locations(root: Node) -> dict[str, Location]:
+    """Where each value was written, by the loader's key: ``robot.tool.rpy[0]``,
+    ``tasks[1].warm_start.roll``, ``objects[0].compliance[2]``."""
+    out: dict[str, Location] = {}
+    stack: list[tuple[str, Node]] = [("", root)]
+    while stack:
+        key, node = stack.pop()
+        if key:
+            out[key] = node.loc
+        if isinstance(node.value, dict):
+            stack.extend((f"{key}.{k}" if key else k, v) for k, v in node.value.items())
+        elif isinstance(node.value, list):
+            stack.extend((f"{key}[{i}]", v) for i, v in enumerate(node.value))
+    return out
+
+
 def read_yaml(path: Path) -> tuple[Node, str]:
     """Parse ``path``; returns the root node and the raw text (for the spec hash)."""
     file = str(path)
