@@ -1,13 +1,7 @@
 """Diagnostics stage: well-posedness checks of a compiled spec and their report."""
 
-from itasc_spec.diagnostics.checks import (
-    Finding,
-    Report,
-    Severity,
-    check_model,
-    check_spec,
-    parse_q,
-)
+from itasc_spec.diagnostics.checks import check_model, check_spec, parse_q
+from itasc_spec.diagnostics.findings import Finding, Report, Severity
 from itasc_spec.diagnostics.report import format_report, print_findings
 
 __all__ = [

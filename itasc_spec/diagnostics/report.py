@@ -1,4 +1,4 @@
-"""Print a :class:`~itasc_spec.diagnostics.checks.Report`: findings, then eqs. 27-28 per output."""
+"""Print a :class:`~itasc_spec.diagnostics.findings.Report`: findings, then eqs. 27-28."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import TextIO
 
 import numpy as np
 
-from itasc_spec.diagnostics.checks import Finding, Report, Severity
+from itasc_spec.diagnostics.findings import Finding, Report, Severity
 from itasc_spec.model.analysis import RowAnalysis
 
 
