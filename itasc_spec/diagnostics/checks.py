@@ -17,6 +17,8 @@ task, coordinate or output responsible and point at where it was written in the 
 - :mod:`.unconstrained`: ``drift``, task-space directions that no output constrains,
   ``self-motion``, joint-space redundancy that moves no task frame, ``free-coords``;
 - :mod:`.velocity_limits`: ``no-velocity-limit``, joints the controllers never flag;
+- :mod:`.plausibility`: the spec's numbers alone (a VKC singular for every χ, degrees, lengths
+  beyond the reach, a compliance that looks like a stiffness, K_p·T, the period);
 - and, per output, the stiffness of eq. 27 and the damping of eq. 28 (``Report.rows``).
 """
 
@@ -31,6 +33,7 @@ from itasc_spec.diagnostics.compliance import check_cy
 from itasc_spec.diagnostics.conflicts import check_a
 from itasc_spec.diagnostics.findings import Finding, Report, at, task_key
 from itasc_spec.diagnostics.jf import check_jf
+from itasc_spec.diagnostics.plausibility import check_plausibility
 from itasc_spec.diagnostics.robot_rank import check_robot
 from itasc_spec.diagnostics.unconstrained import check_free
 from itasc_spec.diagnostics.velocity_limits import check_velocity_limits
@@ -60,13 +63,20 @@ def check_model(model: Model, q: np.ndarray | None = None) -> Report:
     q = np.array(spec.robot.nominal_q if q is None else q, dtype=float)
     report = Report(spec, q)
     findings = report.findings
+    findings.extend(check_plausibility(spec))
     findings.extend(check_velocity_limits(model))
+    # a VKC singular for every χ neither closes nor is regular anywhere: the closure and J_f
+    # findings of its task would blame the configuration
+    broken = {f.subjects[0] for f in findings if f.code == "vkc-structural"}
+    broken_keys = {task_key(spec, t) for t in spec.tasks if t.name in broken}
     closed, warm_start = close_tasks(model, q, report)
+    findings[:] = [f for f in findings if not (f.code == "closure" and f.subjects[0] in broken)]
     for state, f in closed:
-        findings.extend(check_jf(model, state, f, q))
+        if state.task.name not in broken:
+            findings.extend(check_jf(model, state, f, q))
     if report.errors:
         return report  # without closed, regular loops there is no A, C_y or analysis
-    if warm_start is not None:
+    if warm_start is not None and warm_start.key.split(".")[0] not in broken_keys:
         findings.append(warm_start)
     params = model.default_parameters()
     inputs = {

@@ -1,0 +1,98 @@
+"""``length-reach``: a length far beyond what the robot can reach.
+
+The arm's reach R is an upper bound on the distance from its root link to its tip: the sum of
+the lengths of the joint offsets along the chain (and the largest travel of each prismatic
+joint); L is the tool's offset. Lengths are in m, so a length of more than twice what it could
+plausibly be is most likely a unit slip (mm for m) or a typo:
+
+- a tool offset longer than 2 R;
+- an object more than 2 (R + L) from the robot's base (o1 may lie outside the workspace, a
+  cylinder axis beyond the reach, but not that far);
+- a warm start of a translation more than 2 (R + L + d) long, d the distance from the task's o1
+  to the base.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from itasc_spec.diagnostics.findings import Finding
+from itasc_spec.robots import read_urdf
+from itasc_spec.spec.schema import Spec
+
+FACTOR = 2.0  # how many times the plausible length a written one may be
+
+
+def arm_reach(spec: Spec) -> float:
+    """R [m]: the sum of the joint offsets from the root to the tip, prismatic travel included
+    (inf for a prismatic joint without limits)."""
+    chain = read_urdf(Path(spec.robot.urdf)).chain(spec.robot.tip)
+    reach = 0.0
+    for joint in chain:
+        reach += float(np.linalg.norm(joint.origin[:3, 3]))
+        if joint.kind == "prismatic":
+            reach += max(abs(joint.lower), abs(joint.upper))
+    return reach
+
+
+def _finding(spec: Spec, key: str, message: str, limit: float) -> Finding:
+    return Finding(
+        "warning",
+        "length-reach",
+        key,
+        message,
+        spec.where(key),
+        f"lengths in m, here at most {limit:.3g} m",
+    )
+
+
+def check_reach(spec: Spec) -> list[Finding]:
+    reach = arm_reach(spec)
+    if not math.isfinite(reach):
+        return []
+    robot = spec.robot
+    tool = 0.0 if robot.tool is None else float(np.linalg.norm(robot.tool.xyz))
+    base = np.array(robot.base.xyz)
+    findings = []
+    what = f"an arm that reaches {reach:.3g} m"
+    if tool > FACTOR * reach:
+        findings.append(
+            _finding(
+                spec,
+                "robot.tool.xyz",
+                f"a tool {tool:.4g} m long on {what}: far beyond its reach",
+                FACTOR * reach,
+            )
+        )
+    far = FACTOR * (reach + tool)
+    distance = {"world": float(np.linalg.norm(base))}
+    for k, obj in enumerate(spec.objects):
+        d = float(np.linalg.norm(np.array(obj.pose.xyz) - base))
+        distance[obj.name] = d
+        if d > far:
+            findings.append(
+                _finding(
+                    spec,
+                    f"objects[{k}].pose.xyz",
+                    f"object {obj.name} is {d:.4g} m from the robot's base, on {what} with a "
+                    f"{tool:.3g} m tool: far beyond its reach",
+                    far,
+                )
+            )
+    for ti, task in enumerate(spec.tasks):
+        limit = FACTOR * (reach + tool + distance[task.o1])
+        for prim, value in zip(task.vkc, task.warm_start, strict=True):
+            if not prim.type.is_rotation and abs(value) > limit:
+                findings.append(
+                    _finding(
+                        spec,
+                        f"tasks[{ti}].warm_start.{prim.coord}",
+                        f"a warm start of {value:g} m for {prim.type.value} {prim.coord}: far "
+                        f"beyond what the robot reaches from {task.o1}",
+                        limit,
+                    )
+                )
+    return findings
