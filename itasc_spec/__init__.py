@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from itasc_spec.errors import SpecError
+from itasc_spec.errors import SpecError, SpecErrors
 from itasc_spec.model import Model
 from itasc_spec.spec import Spec, load_spec
 
-__all__ = ["Model", "Spec", "SpecError", "load", "load_spec"]
+__all__ = ["Model", "Spec", "SpecError", "SpecErrors", "load", "load_spec"]
 __version__ = "0.1.0"
 
 
@@ -17,5 +17,6 @@ def load(path: str | Path, modes: Mapping[str, str] | None = None) -> Model:
     """Validate the spec at ``path`` and build its symbolic model.
 
     ``modes`` overrides output modes without editing the file, e.g. ``{"h": "force"}``.
+    Raises :class:`SpecError`, or :class:`SpecErrors` (``.errors``) when there are several.
     """
     return Model(load_spec(path, modes))

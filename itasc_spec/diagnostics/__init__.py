@@ -1,4 +1,5 @@
-"""Diagnostics stage: well-posedness checks of a compiled spec and their report."""
+"""Diagnostics stage: plausibility of a spec's numbers, well-posedness of its model at a
+configuration, and their report (:func:`check_model` runs them all)."""
 
 from itasc_spec.diagnostics.checks import check_model, check_spec, parse_q
 from itasc_spec.diagnostics.findings import Finding, Report, Severity
