@@ -64,6 +64,7 @@ def simulate(
             "the simulated plant is the KUKA LWR 4+",
             "urdf: lwr, tip: lwr_link_ee",
         )
+    model.require_regular_vkc()  # before anything is written: the start-up closure would stop
     plant = LwrPlant.for_robot(robot)
     out.mkdir(parents=True, exist_ok=True)
     controller = make_controller(model, backend, BUILD_CACHE)

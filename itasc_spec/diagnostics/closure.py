@@ -75,11 +75,13 @@ def close_tasks(
     # the loop closed as every backend closes it at start-up (the branch search from the warm
     # start); if that fails, by robust minimum-norm steps, to tell a bad warm start from a
     # singular J_f
-    try:
-        chi_model: np.ndarray | None = model.closed_chi(q)
-        model_error: SpecError | None = None
-    except SpecError as failure:
-        chi_model, model_error = None, failure
+    chi_model: np.ndarray | None = None
+    model_error: SpecError | None = None
+    if not model.vkc_defects:  # else vkc-structural says why, and nothing closes regularly
+        try:
+            chi_model = model.closed_chi(q)
+        except SpecError as failure:
+            model_error = failure
     warm = model.warm_start()
     closed: list[tuple[TaskState, ca.Function]] = []
     for ti, (task, f) in enumerate(zip(spec.tasks, functions, strict=True)):

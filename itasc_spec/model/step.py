@@ -8,7 +8,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from itasc_spec.errors import Location, SpecError
+from itasc_spec.errors import Location, SpecError, raise_errors
 from itasc_spec.model import se3
 from itasc_spec.model.closure import close_loop
 from itasc_spec.model.compliance import feature_compliance, joint_compliance, output_compliance
@@ -26,6 +26,7 @@ from itasc_spec.model.layout import (
 from itasc_spec.model.linalg import solve
 from itasc_spec.model.robot import RobotKinematics, robot_kinematics
 from itasc_spec.model.startup import Startup, search, seed_count, startup_function
+from itasc_spec.model.vkc_structure import VkcDefect, vkc_defects
 from itasc_spec.robots import read_urdf
 from itasc_spec.spec.schema import Spec, TaskSpec
 
@@ -214,11 +215,24 @@ class Model:
 
     def startup_function(self) -> ca.Function:
         """``NAME_startup(q, chi, chi_ws, seed)``: one step of the start-up branch search
-        (:mod:`itasc_spec.model.startup`), the Function every backend's start-up closure runs."""
+        (:mod:`itasc_spec.model.startup`), the Function every backend's start-up closure runs.
+        Raises the located SpecError of a structurally singular VKC
+        (:meth:`require_regular_vkc`)."""
         return self._startup
 
     @functools.cached_property
+    def vkc_defects(self) -> tuple[VkcDefect, ...]:
+        """The tasks whose VKC is singular for every χ (:mod:`itasc_spec.model.vkc_structure`)."""
+        return tuple(vkc_defects(self.spec))
+
+    def require_regular_vkc(self) -> None:
+        """Raise the located SpecError(s) of every structurally singular VKC: no start-up
+        closure, warm start or configuration can make such a loop close regularly."""
+        raise_errors(d.error(self.spec) for d in self.vkc_defects)
+
+    @functools.cached_property
     def _startup(self) -> ca.Function:
+        self.require_regular_vkc()
         q = ca.SX.sym("q", self.n)
         kin = {o2: self.kinematics(q, o2) for o2 in sorted({t.o2 for t in self.spec.tasks})}
         poses = [self._task_pose(t, kin[t.o2]) for t in self.spec.tasks]
@@ -230,7 +244,8 @@ class Model:
 
     def close_at_startup(self, q: np.ndarray, guess: np.ndarray | None = None) -> Startup:
         """The start-up closure at ``q`` from ``guess`` (default: the spec's warm start): the
-        closed branch nearest the guess for every task that closes (see ``Startup.closed``)."""
+        closed branch nearest the guess for every task that closes (see ``Startup.closed``); the
+        located SpecError of a structurally singular VKC instead."""
         ws = self.warm_start() if guess is None else np.asarray(guess, dtype=float).ravel()
         f = self._startup
         q = np.asarray(q, dtype=float).ravel()
@@ -243,18 +258,22 @@ class Model:
 
     def closed_chi(self, q: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         """χ_f with the loop closed at ``q``: the start-up search from ``guess`` (or the spec's
-        warm start); a SpecError naming the first task whose loop does not close."""
+        warm start); a SpecError naming the first task whose loop does not close, or the primitive
+        that makes a VKC singular for every χ."""
         result = self.close_at_startup(q, guess)
         if np.all(result.closed):
             return result.chi
         bad = int(np.argmin(result.closed))
         task = self.spec.tasks[bad]
+        q = np.asarray(q, dtype=float).ravel()
+        nominal = np.array_equal(q, np.asarray(self.spec.robot.nominal_q, dtype=float))
+        where = "robot.nominal_q" if nominal else f"q = {np.round(q, 4).tolist()}"
         raise SpecError(
             Location(self.spec.source, task.loc.line, task.loc.col),
             f"tasks[{bad}].warm_start",
-            f"the loop of task '{task.name}' does not close at robot.nominal_q: no branch "
+            f"the loop of task '{task.name}' does not close at {where}: no branch "
             f"within reach of the warm start and its π-shifted seeds (smallest residual "
             f"{result.residual[bad]:.3g})",
-            f"a VKC that can reach T_{task.o1}_{task.o2} at nominal_q, and feature "
+            f"a VKC that can reach T_{task.o1}_{task.o2} there, and feature "
             "coordinates near the solution (avoid singular values, e.g. r = 0)",
         )

@@ -12,7 +12,7 @@ import pytest
 
 import itasc_spec
 from itasc_spec.diagnostics.plausibility import check_plausibility
-from itasc_spec.diagnostics.vkc_structure import generic_rank
+from itasc_spec.model.vkc_structure import generic_rank
 from itasc_spec.spec.schema import PrimitiveType
 from tests.conftest import CYLINDER_SPEC, ROOT, SPECS
 
