@@ -36,26 +36,28 @@ def panda_path() -> Path:
 
 
 def ref_problem(model: Model) -> ref.RefProblem:
-    """The reference's description of a spec, built from the validated spec data only."""
+    """The reference's description of a spec, built from the validated spec data only: each
+    task's o2 is the tool (the tip's frame and the tool offset), the tip or another link of the
+    robot, a Pinocchio frame of its own."""
     spec = model.spec
     pin_model = pinocchio.buildModelFromUrdf(spec.robot.urdf)
     frame_id = pin_model.getFrameId(spec.robot.tip)
     q_index = [pin_model.idx_qs[pin_model.getJointId(j.name)] for j in spec.robot.joints]
     tool = spec.robot.tool
-    tasks_o2 = {t.o2 for t in spec.tasks}
-    assert len(tasks_o2) == 1, "the reference supports one o2 for all tasks"
-    t_tip_o2 = (
-        ref.pose(tool.xyz, tool.rpy) if tool is not None and "tool" in tasks_o2 else np.eye(4)
-    )
+    t_tip_tool = np.eye(4) if tool is None else ref.pose(tool.xyz, tool.rpy)
     tasks, outputs = [], []
     for ti, task in enumerate(spec.tasks):
         obj = spec.object(task.o1)
         t_w_o1 = np.eye(4) if obj is None else ref.pose(obj.pose.xyz, obj.pose.rpy)
+        link = spec.robot.tip if task.o2 == "tool" else task.o2
+        assert pin_model.existFrame(link), link
         tasks.append(
             ref.RefTask(
                 t_w_o1,
                 [p.type.value for p in task.vkc],
                 None if obj is None else f"compliance_{obj.name}",
+                frame_id=pin_model.getFrameId(link),
+                T_frame_o2=t_tip_tool if task.o2 == "tool" else np.eye(4),
             )
         )
         for out in task.outputs:
@@ -67,7 +69,7 @@ def ref_problem(model: Model) -> ref.RefProblem:
     return ref.RefProblem(
         model=pin_model,
         frame_id=frame_id,
-        T_tip_o2=t_tip_o2,
+        T_tip_o2=t_tip_tool,
         T_w_base=ref.pose(spec.robot.base.xyz, spec.robot.base.rpy),
         q_index=q_index,
         tasks=tasks,

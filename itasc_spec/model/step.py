@@ -49,11 +49,26 @@ class Model:
     def _symbols(self) -> dict[str, ca.SX]:
         return {s.name: ca.SX.sym(s.name, *s.shape) for s in self.inputs}
 
-    def kinematics(self, q: ca.SX, o2: str) -> RobotKinematics:
+    def moving_joints(self, o2: str) -> int:
+        """How many of the robot's joints (the first k, from the root) move ``o2``."""
         robot = self.spec.robot
-        chain = read_urdf(Path(robot.urdf)).chain(robot.tip)
+        if o2 == "tool":
+            return self.n
+        return read_urdf(Path(robot.urdf)).links_on(robot.tip)[o2]
+
+    def kinematics(self, q: ca.SX, o2: str) -> RobotKinematics:
+        """T_w_o2(q) and J_r (6×n) of ``o2``: the tool, the tip or any link the joints move
+        (the columns of the joints beyond that link are zero)."""
+        robot = self.spec.robot
+        link = robot.tip if o2 == "tool" else o2
+        chain = read_urdf(Path(robot.urdf)).chain(link)
         tool = robot.tool.matrix() if o2 == "tool" and robot.tool is not None else None
-        return robot_kinematics(chain, q, robot.base.matrix(), tool)
+        kin = robot_kinematics(chain, q, robot.base.matrix(), tool)
+        k = kin.jacobian.shape[1]
+        if k == self.n:
+            return kin
+        jacobian = ca.horzcat(kin.jacobian, ca.SX.zeros(6, self.n - k))
+        return RobotKinematics(kin.pose, jacobian)
 
     def _object_pose(self, task: TaskSpec) -> np.ndarray:
         obj = self.spec.object(task.o1)
@@ -89,7 +104,8 @@ class Model:
             residuals.append(residual)
             jacobians.append(j_vkc)
             m_task = solve(j_vkc, k.jacobian)  # J_vkc⁻¹ J_r: χ̇ per q̇
-            tau_f = feature_forces(j_vkc, wrench_from_torques(k.jacobian, tau_ext))
+            wrench = wrench_from_torques(k.jacobian, tau_ext, self.moving_joints(task.o2))
+            tau_f = feature_forces(j_vkc, wrench)
             coords = list(task.coords)
             task_rows: list[int] = []
             task_coord_idx: list[int] = []

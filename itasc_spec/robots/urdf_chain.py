@@ -56,11 +56,61 @@ class UrdfRobot:
     def movable(self, tip: str) -> list[ChainJoint]:
         return [j for j in self.chain(tip) if j.kind != "fixed"]
 
+    def links_on(self, tip: str) -> dict[str, int]:
+        """The links the joints of ``tip``'s chain move, each with how many of them (the first k
+        movable joints from the root), in URDF order: the links on the chain and those fixed to
+        them. Links whose chain holds another movable joint (a gripper finger) or none (the
+        base) are not among them."""
+        names = [j.name for j in self.movable(tip)]
+        out: dict[str, int] = {}
+        for link in self.links:
+            mine = [j.name for j in self.movable(link)]
+            if mine and mine == names[: len(mine)]:
+                out[link] = len(mine)
+        return out
+
+
+EXAMPLE_ROBOT_DATA = "example-robot-data:"
+
+
+class UrdfNotFound(ValueError):
+    """A URDF reference that names no file: the message says why, in one line."""
+
+
+def example_robot_data_root() -> Path:
+    """The ``robots`` folder of the installed example-robot-data package (a dependency)."""
+    import importlib.metadata
+
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        raise UrdfNotFound(
+            "the package example-robot-data is not installed (pip install example-robot-data)"
+        ) from None
+    root = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))).resolve()
+    if not root.is_dir():  # another layout: the folder that holds its URDFs' */urdf/ folders
+        for f in dist.files or ():
+            parts = Path(str(f)).parts
+            if str(f).endswith(".urdf") and "robots" in parts:
+                at = parts.index("robots")
+                return Path(str(dist.locate_file(Path(*parts[: at + 1])))).resolve()
+    return root
+
 
 def resolve_urdf(name: str, relative_to: Path) -> Path:
-    """A built-in robot name, or a path relative to the spec's folder."""
+    """A built-in robot name; ``example-robot-data:PATH``, a file of the example-robot-data
+    package's ``robots`` folder (``example-robot-data:panda_description/urdf/panda.urdf``); or a
+    path relative to the spec's folder. Raises :class:`UrdfNotFound` for a reference into
+    example-robot-data that names no file there."""
     if name in BUILTIN_ROBOTS:
         return BUILTIN_ROBOTS[name]
+    if name.startswith(EXAMPLE_ROBOT_DATA):
+        root = example_robot_data_root()
+        path = (root / name[len(EXAMPLE_ROBOT_DATA) :]).resolve()
+        if not path.is_relative_to(root) or not path.is_file():
+            rel = name[len(EXAMPLE_ROBOT_DATA) :]
+            raise UrdfNotFound(f"example-robot-data has no file '{rel}' (in {root})")
+        return path
     path = Path(name)
     return path if path.is_absolute() else (relative_to / path).resolve()
 

@@ -6,7 +6,14 @@ from dataclasses import replace
 from pathlib import Path
 
 from itasc_spec.errors import SpecError
-from itasc_spec.robots import BUILTIN_ROBOTS, UrdfRobot, read_urdf, resolve_urdf
+from itasc_spec.robots import (
+    BUILTIN_ROBOTS,
+    EXAMPLE_ROBOT_DATA,
+    UrdfNotFound,
+    UrdfRobot,
+    read_urdf,
+    resolve_urdf,
+)
 from itasc_spec.spec.collect import Errors
 from itasc_spec.spec.reader import (
     Mapping,
@@ -22,13 +29,22 @@ from itasc_spec.spec.yaml_source import Node
 ROBOT_KEYS = ("urdf", "tip", "tool", "base", "joint_stiffness", "nominal_q", "velocity_limits")
 
 
+URDF_VALID = (
+    f"a built-in robot ({', '.join(BUILTIN_ROBOTS)}), a path to a URDF file, or "
+    f"{EXAMPLE_ROBOT_DATA}PATH in example-robot-data's robots folder "
+    "(e.g. example-robot-data:panda_description/urdf/panda.urdf)"
+)
+
+
 def _urdf(m: Mapping, spec_dir: Path) -> tuple[str, Path, UrdfRobot]:
-    urdf_valid = f"a built-in robot ({', '.join(BUILTIN_ROBOTS)}) or a path to a URDF file"
+    urdf_valid = URDF_VALID
     urdf_node = m.require("urdf", urdf_valid)
     urdf_name = as_str(urdf_node, "robot.urdf", urdf_valid)
     try:
         urdf_path = resolve_urdf(urdf_name, spec_dir)
         is_file = urdf_path.is_file()
+    except UrdfNotFound as exc:
+        raise SpecError(urdf_node.loc, "robot.urdf", str(exc), urdf_valid) from None
     except (OSError, ValueError):  # name too long, NUL byte, ...
         is_file = False
     if not is_file:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping as AbcMapping
 from dataclasses import dataclass
+from pathlib import Path
 
 from itasc_spec.errors import SpecError
+from itasc_spec.robots import read_urdf
 from itasc_spec.spec.collect import Errors, Skipped
 from itasc_spec.spec.modes import mode_and_weight, output_override
 from itasc_spec.spec.names import IDENT_VALID, identifier
@@ -109,7 +111,10 @@ def _o1(m: Mapping, key: str, scope: _Scope) -> str:
 
 def _o2(m: Mapping, key: str, scope: _Scope) -> str:
     robot = scope.robot
-    valid = "'tool' or a robot link" + ("" if robot is None else f" ({', '.join(robot.links)})")
+    moved = {} if robot is None else read_urdf(Path(robot.urdf)).links_on(robot.tip)
+    valid = "'tool' or a link the robot's joints move" + (
+        "" if robot is None else f" ({', '.join(moved)})"
+    )
     node = m.require("o2", valid)
     o2 = as_str(node, f"{key}.o2")
     if robot is None:
@@ -119,12 +124,19 @@ def _o2(m: Mapping, key: str, scope: _Scope) -> str:
             node.loc,
             f"{key}.o2",
             "'tool' needs robot.tool",
-            "robot.tip's name, or define robot.tool",
+            f"a link the robot's joints move ({', '.join(moved)}), or define robot.tool",
         )
-    if o2 != "tool" and o2 != robot.tip:
-        raise SpecError(
-            node.loc, f"{key}.o2", f"'{o2}' is not the robot's tip or tool", f"tool, {robot.tip}"
-        )
+    if o2 != "tool" and o2 not in moved:
+        if o2 not in robot.links:
+            why = f"'{o2}' is not a link of the robot"
+        elif not read_urdf(Path(robot.urdf)).movable(o2):
+            why = f"link '{o2}' does not move with any joint of the robot"
+        else:
+            why = (
+                f"link '{o2}' is moved by a joint that is not on the chain from the root to "
+                f"robot.tip ({robot.tip})"
+            )
+        raise SpecError(node.loc, f"{key}.o2", why, f"tool, {', '.join(moved)}")
     return o2
 
 

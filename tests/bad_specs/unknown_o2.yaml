@@ -1,6 +1,6 @@
-# expect: tasks[0].o2: 'lwr_link_3' is not the robot's tip or tool
+# expect: tasks[0].o2: 'lwr_link_9' is not a link of the robot
 # expect-line: 18
-# o2 is a link that is neither the tip nor the tool
+# o2 names no link of the URDF (the LWR has lwr_link_1 to lwr_link_7 and lwr_link_ee)
 name: cylinder_lwr
 robot:
   urdf: lwr
@@ -15,7 +15,7 @@ objects:
 tasks:
   - name: cyl
     o1: cylinder
-    o2: lwr_link_3
+    o2: lwr_link_9
     vkc:
       - {type: trans_z, coord: h}
       - {type: rot_z, coord: theta}

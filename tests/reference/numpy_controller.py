@@ -31,6 +31,10 @@ class RefTask:
     T_w_o1: np.ndarray  # 4x4 world pose of o1
     primitives: list[str]  # exactly 6 of PRIMITIVES, VKC from o1 to o2
     compliance_input: str | None  # name of the entry in `inputs` holding o1's 6x6 compliance
+    # o2 of this task when it is not the problem's (an elbow or wrist link): pinocchio frame id
+    # of that link and the offset from it to o2 (identity: o2 is the link itself)
+    frame_id: int | None = None
+    T_frame_o2: np.ndarray | None = None
 
 
 @dataclass
@@ -220,18 +224,27 @@ def _full_configuration(problem: RefProblem, q: np.ndarray) -> tuple[np.ndarray,
     return q_full, v_cols
 
 
-def robot_pose_jacobian(problem: RefProblem, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """T_w_o2(q) (4x4) and J_r (6xn), the body Jacobian of o2 expressed/applied in o2."""
+def robot_pose_jacobian(
+    problem: RefProblem, q: np.ndarray, task: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """T_w_o2(q) (4x4) and J_r (6xn), the body Jacobian of o2 expressed/applied in o2: the
+    problem's o2, or task ``task``'s own o2 frame if it has one (Pinocchio's frame Jacobian of
+    that link: the columns of the joints beyond it are zero)."""
+    frame_id, T_frame_o2 = problem.frame_id, problem.T_tip_o2
+    if task is not None and problem.tasks[task].frame_id is not None:
+        frame_id = int(problem.tasks[task].frame_id)  # type: ignore[arg-type]
+        t_off = problem.tasks[task].T_frame_o2
+        T_frame_o2 = np.eye(4) if t_off is None else t_off
     model = problem.model
     data = model.createData()
     q_full, v_cols = _full_configuration(problem, q)
     pinocchio.framesForwardKinematics(model, data, q_full)
-    J_tip = pinocchio.computeFrameJacobian(
-        model, data, q_full, problem.frame_id, pinocchio.ReferenceFrame.LOCAL
+    J_frame = pinocchio.computeFrameJacobian(
+        model, data, q_full, frame_id, pinocchio.ReferenceFrame.LOCAL
     )
-    T_base_tip = np.array(data.oMf[problem.frame_id].homogeneous)
-    T_w_o2 = problem.T_w_base @ T_base_tip @ problem.T_tip_o2
-    J_r = adjoint(inv_pose(problem.T_tip_o2)) @ np.asarray(J_tip)[:, v_cols]
+    T_base_frame = np.array(data.oMf[frame_id].homogeneous)
+    T_w_o2 = problem.T_w_base @ T_base_frame @ T_frame_o2
+    J_r = adjoint(inv_pose(T_frame_o2)) @ np.asarray(J_frame)[:, v_cols]
     return T_w_o2, J_r
 
 
@@ -277,7 +290,7 @@ def _newton(
 
 def task_T_rob(problem: RefProblem, task_index: int, q: np.ndarray) -> np.ndarray:
     """T_o1_o2^rob(q) = T_w_o1^-1 T_w_o2(q)."""
-    T_w_o2, _ = robot_pose_jacobian(problem, q)
+    T_w_o2, _ = robot_pose_jacobian(problem, q, task_index)
     return inv_pose(problem.tasks[task_index].T_w_o1) @ T_w_o2
 
 
@@ -341,18 +354,18 @@ def reference_step(
     damping = _scalar(inputs, "damping")
     period = _scalar(inputs, "period")
 
-    # Robot kinematics (o2 is the same for every task).
-    T_w_o2, J_r = robot_pose_jacobian(problem, q)
-
     chi_f = np.zeros((n_tasks, 6))
     residual = np.zeros(n_tasks)
     J_vkc = np.zeros((n_tasks, 6, 6))
     J_r_all = np.zeros((n_tasks, 6, n))
     w_ext = np.zeros((n_tasks, 6))
+    T_w_o2_all = np.zeros((n_tasks, 4, 4))
     C_env_f = np.zeros((n_tasks, 6, 6))  # env compliance in feature space, per task
     for t, task in enumerate(problem.tasks):
         if len(task.primitives) != 6:
             raise ValueError(f"task {t}: a VKC needs exactly 6 primitives")
+        T_w_o2, J_r = robot_pose_jacobian(problem, q, t)  # this task's o2
+        T_w_o2_all[t] = T_w_o2
         T_rob = inv_pose(task.T_w_o1) @ T_w_o2  # T_o1_o2^rob(q)
         if closure_iterations is None:
             chi = _newton(task.primitives, T_rob, chi_guess[t], 100, 1e-14)
@@ -363,8 +376,9 @@ def reference_step(
         J_vkc[t] = vkc_jacobian(task.primitives, chi)
         J_r_all[t] = J_r
 
-        # Eq. 19: wrench exerted by the environment on the robot at o2 (least squares).
-        w_ext[t] = np.linalg.solve(J_r @ J_r.T, J_r @ tau_ext)
+        # Eq. 19: wrench exerted by the environment on the robot at o2, the least-squares
+        # solution of J_r^T w = tau_ext (minimum norm when fewer than six joints move o2)
+        w_ext[t] = np.linalg.lstsq(J_r.T, tau_ext, rcond=1e-12)[0]
 
         # Eqs. 15-16: o1's compliance moved to o2 with the measured pose, then to feature space.
         if task.compliance_input is not None:
@@ -426,5 +440,5 @@ def reference_step(
         "J_r": J_r_all,
         "J_vkc": J_vkc,
         "w_ext": w_ext,
-        "T_w_o2": T_w_o2,
+        "T_w_o2": T_w_o2_all,
     }
