@@ -92,7 +92,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     q_text = np.round(inputs["q"], 4).tolist()
     print(f"robot {spec.robot.urdf_name}, tip {spec.robot.tip}, q = {q_text}")
     chi = np.asarray(out["chi_f"]).ravel()
-    for ti, task in enumerate(spec.tasks):
+    for ti, task in enumerate(spec.loop_tasks):
         vals = ", ".join(f"{c} = {chi[6 * ti + k]:.4f}" for k, c in enumerate(task.coords))
         print(f"task {task.name}: {task.o1} → {task.o2}; {vals}")
     for line in analysis_table(rows, equations=True):

@@ -49,7 +49,7 @@ def manifest(model: Model) -> dict[str, Any]:
                 "o2": t.o2,
                 "vkc": [{"type": p.type.value, "coord": p.coord} for p in t.vkc],
             }
-            for t in spec.tasks
+            for t in spec.loop_tasks  # the loops: χ_f, J_vkc, closure_residual are over these
         ],
         "joints": [
             {

@@ -275,7 +275,7 @@ def _log(
     names = out.dtype.names or ()
     # the applied force as generalised forces on the robot along task 0's coordinates:
     # J_vkcᵀ [R_toolᵀ f; 0] (zero where no force is applied)
-    task0 = model.spec.tasks[0]
+    task0 = model.spec.loop_tasks[0]
     coord_rows = [
         (list(task0.coords).index(r.coord), r.index)
         for r in model.rows

@@ -67,7 +67,7 @@ def _path(log: RunLog, model: Model, sc: Scenario, out: Path) -> Path:
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     h, th, r = (row_index(model, c) for c in ("h", "theta", "r"))
     radius = float(np.abs(log.y[0, r]))
-    obj = model.spec.object(model.spec.tasks[0].o1)
+    obj = model.spec.object(model.spec.loop_tasks[0].o1)
     origin = np.zeros(3) if obj is None else np.array(obj.pose.xyz)
     ang = np.linspace(0, 2 * np.pi, 60)
     zs = np.linspace(log.tool[:, 2].min() - 0.05, log.tool[:, 2].max() + 0.05, 2)

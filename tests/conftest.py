@@ -46,7 +46,12 @@ def ref_problem(model: Model) -> ref.RefProblem:
     tool = spec.robot.tool
     t_tip_tool = np.eye(4) if tool is None else ref.pose(tool.xyz, tool.rpy)
     tasks, outputs = [], []
-    for ti, task in enumerate(spec.tasks):
+    names = [j.name for j in spec.robot.joints]
+    for task in spec.tasks:
+        if not task.vkc:  # a joint-space task: joint outputs only, no loop
+            outputs += [ref.RefOutput(None, names.index(str(out.joint))) for out in task.outputs]
+            continue
+        ti = len(tasks)
         obj = spec.object(task.o1)
         t_w_o1 = np.eye(4) if obj is None else ref.pose(obj.pose.xyz, obj.pose.rpy)
         link = spec.robot.tip if task.o2 == "tool" else task.o2
@@ -64,8 +69,7 @@ def ref_problem(model: Model) -> ref.RefProblem:
             if out.coord is not None:
                 outputs.append(ref.RefOutput(ti, list(task.coords).index(out.coord)))
             else:
-                names = [j.name for j in spec.robot.joints]
-                outputs.append(ref.RefOutput(None, names.index(out.joint)))
+                outputs.append(ref.RefOutput(None, names.index(str(out.joint))))
     return ref.RefProblem(
         model=pin_model,
         frame_id=frame_id,

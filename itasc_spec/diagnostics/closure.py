@@ -71,7 +71,7 @@ def close_tasks(
     numeric function, for the J_f check) and the ``warm-start`` error if the start-up branch
     search from the warm start fails."""
     spec, findings = model.spec, report.findings
-    functions = [task_function(model, t) for t in spec.tasks]
+    functions = [task_function(model, t) for t in spec.loop_tasks]
     # the loop closed as every backend closes it at start-up (the branch search from the warm
     # start); if that fails, by robust minimum-norm steps, to tell a bad warm start from a
     # singular J_f
@@ -84,7 +84,7 @@ def close_tasks(
             model_error = failure
     warm = model.warm_start()
     closed: list[tuple[TaskState, ca.Function]] = []
-    for ti, (task, f) in enumerate(zip(spec.tasks, functions, strict=True)):
+    for ti, (task, f) in enumerate(zip(spec.loop_tasks, functions, strict=True)):
         if chi_model is not None:
             chi = chi_model[6 * ti : 6 * ti + 6]
             res = float(evaluate(f, q, chi)[3][0])

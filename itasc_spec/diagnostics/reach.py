@@ -83,6 +83,8 @@ def check_reach(spec: Spec) -> list[Finding]:
                 )
             )
     for ti, task in enumerate(spec.tasks):
+        if task.joint_space:
+            continue
         limit = FACTOR * (reach + tool + distance[task.o1])
         for prim, value in zip(task.vkc, task.warm_start, strict=True):
             if not prim.type.is_rotation and abs(value) > limit:

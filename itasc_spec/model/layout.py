@@ -78,7 +78,7 @@ def compliant_objects(spec: Spec) -> tuple[str, ...]:
 
 
 def input_signals(spec: Spec) -> tuple[Signal, ...]:
-    n, m, nchi = len(spec.robot.joints), len(spec.outputs), 6 * len(spec.tasks)
+    n, m, nchi = len(spec.robot.joints), len(spec.outputs), 6 * len(spec.loop_tasks)
     sig = [
         Signal("q", (n, 1), "rad|m", "measured joint positions"),
         Signal("q_cmd", (n, 1), "rad|m", "joint command of the previous step (state)"),
@@ -109,7 +109,7 @@ def input_signals(spec: Spec) -> tuple[Signal, ...]:
 
 
 def output_signals(spec: Spec) -> tuple[Signal, ...]:
-    n, m, nt = len(spec.robot.joints), len(spec.outputs), len(spec.tasks)
+    n, m, nt = len(spec.robot.joints), len(spec.outputs), len(spec.loop_tasks)  # the loops
     return (
         Signal("qdot_d", (n, 1), "rad/s|m/s", "desired joint velocities (eq. 8)"),
         Signal("q_cmd_next", (n, 1), "rad|m", "joint command q_cmd + period·qdot_d"),

@@ -41,7 +41,7 @@ class Model:
         self.outputs: tuple[Signal, ...] = output_signals(spec)
         self.n = len(spec.robot.joints)
         self.m = len(self.rows)
-        self.n_tasks = len(spec.tasks)
+        self.n_tasks = len(spec.loop_tasks)  # the loops closed: χ_f has 6 entries per loop
 
     # --- symbolic ------------------------------------------------------------------------------
 
@@ -82,15 +82,24 @@ class Model:
     def _expressions(self) -> dict[str, ca.SX]:
         s = self._symbols
         q, tau_ext = s["q"], s["tau_ext"]
-        kin = {o2: self.kinematics(q, o2) for o2 in sorted({t.o2 for t in self.spec.tasks})}
+        kin = {o2: self.kinematics(q, o2) for o2 in sorted({t.o2 for t in self.spec.loop_tasks})}
         a_rows: list[ca.SX] = []
         y_rows: list[ca.SX] = []
         tau_rows: list[ca.SX] = []
         env_blocks: list[tuple[list[int], ca.SX]] = []
         chis, residuals, jacobians = [], [], []
         joint_index = {j.name: i for i, j in enumerate(self.spec.robot.joints)}
-        row = 0
-        for ti, task in enumerate(self.spec.tasks):
+        row, ti = 0, -1  # ti: index of the task among the loop tasks
+        for task in self.spec.tasks:
+            if task.joint_space:
+                for out in task.outputs:
+                    j = joint_index[out.joint or ""]
+                    a_rows.append(_unit_row(self.n, j))
+                    y_rows.append(q[j])
+                    tau_rows.append(-tau_ext[j])
+                    row += 1
+                continue
+            ti += 1
             k = kin[task.o2]
             t_rob = self._task_pose(task, k)
             prims = [p.type for p in task.vkc]
@@ -119,9 +128,7 @@ class Model:
                     task_coord_idx.append(c)
                 else:
                     j = joint_index[out.joint or ""]
-                    e = ca.SX.zeros(1, self.n)
-                    e[j] = 1
-                    a_rows.append(e)
+                    a_rows.append(_unit_row(self.n, j))
                     y_rows.append(q[j])
                     tau_rows.append(-tau_ext[j])
                 row += 1
@@ -227,7 +234,8 @@ class Model:
         return base
 
     def warm_start(self) -> np.ndarray:
-        return np.concatenate([np.array(t.warm_start) for t in self.spec.tasks])
+        """The spec's warm start of χ_f (6 per loop task) [m|rad]."""
+        return np.concatenate([np.array(t.warm_start) for t in self.spec.loop_tasks])
 
     def startup_function(self) -> ca.Function:
         """``NAME_startup(q, chi, chi_ws, seed)``: one step of the start-up branch search
@@ -250,13 +258,14 @@ class Model:
     def _startup(self) -> ca.Function:
         self.require_regular_vkc()
         q = ca.SX.sym("q", self.n)
-        kin = {o2: self.kinematics(q, o2) for o2 in sorted({t.o2 for t in self.spec.tasks})}
-        poses = [self._task_pose(t, kin[t.o2]) for t in self.spec.tasks]
-        return startup_function(self.spec.name, q, self.spec.tasks, poses)
+        tasks = self.spec.loop_tasks
+        kin = {o2: self.kinematics(q, o2) for o2 in sorted({t.o2 for t in tasks})}
+        poses = [self._task_pose(t, kin[t.o2]) for t in tasks]
+        return startup_function(self.spec.name, q, tasks, poses)
 
     @property
     def startup_seeds(self) -> int:
-        return seed_count(self.spec.tasks)
+        return seed_count(self.spec.loop_tasks)
 
     def close_at_startup(self, q: np.ndarray, guess: np.ndarray | None = None) -> Startup:
         """The start-up closure at ``q`` from ``guess`` (default: the spec's warm start): the
@@ -279,8 +288,9 @@ class Model:
         result = self.close_at_startup(q, guess)
         if np.all(result.closed):
             return result.chi
-        bad = int(np.argmin(result.closed))
-        task = self.spec.tasks[bad]
+        loop = int(np.argmin(result.closed))
+        task = self.spec.loop_tasks[loop]
+        bad = self.spec.tasks.index(task)
         q = np.asarray(q, dtype=float).ravel()
         nominal = np.array_equal(q, np.asarray(self.spec.robot.nominal_q, dtype=float))
         where = "robot.nominal_q" if nominal else f"q = {np.round(q, 4).tolist()}"
@@ -289,7 +299,14 @@ class Model:
             f"tasks[{bad}].warm_start",
             f"the loop of task '{task.name}' does not close at {where}: no branch "
             f"within reach of the warm start and its π-shifted seeds (smallest residual "
-            f"{result.residual[bad]:.3g})",
+            f"{result.residual[loop]:.3g})",
             f"a VKC that can reach T_{task.o1}_{task.o2} there, and feature "
             "coordinates near the solution (avoid singular values, e.g. r = 0)",
         )
+
+
+def _unit_row(n: int, j: int) -> ca.SX:
+    """The row of A of a joint output: e_jᵀ."""
+    e = ca.SX.zeros(1, n)
+    e[j] = 1
+    return e

@@ -112,17 +112,25 @@ class OutputSpec:
 
 @dataclass(frozen=True)
 class TaskSpec:
+    """A task: a loop o1 → o2 closed by a VKC of six primitives, with outputs on its
+    coordinates (and joints); or a joint-space task (no o1, o2 or VKC), joint outputs only."""
+
     name: str
-    o1: str  # object name or "world"
-    o2: str  # robot link name or "tool"
-    vkc: tuple[Primitive, ...]
+    o1: str  # object name or "world"; "" for a joint-space task
+    o2: str  # robot link name or "tool"; "" for a joint-space task
+    vkc: tuple[Primitive, ...]  # () for a joint-space task
     outputs: tuple[OutputSpec, ...]
-    warm_start: tuple[float, ...]  # χ_f guess at nominal_q
+    warm_start: tuple[float, ...]  # χ_f guess at nominal_q; () for a joint-space task
     loc: Location
 
     @property
     def coords(self) -> tuple[str, ...]:
         return tuple(p.coord for p in self.vkc)
+
+    @property
+    def joint_space(self) -> bool:
+        """No loop to close: a posture task on named joints."""
+        return not self.vkc
 
 
 @dataclass(frozen=True)
@@ -164,6 +172,13 @@ class Spec:
     @property
     def outputs(self) -> tuple[OutputSpec, ...]:
         return tuple(o for t in self.tasks for o in t.outputs)
+
+    @property
+    def loop_tasks(self) -> tuple[TaskSpec, ...]:
+        """The tasks with a VKC, in file order: the loops the controller closes. Every
+        per-task signal (χ_f, J_vkc, closure_residual, jf_ratio) is over these; joint-space
+        tasks only add output rows."""
+        return tuple(t for t in self.tasks if not t.joint_space)
 
     def object(self, name: str) -> ObjectSpec | None:
         for obj in self.objects:

@@ -25,6 +25,8 @@ from itasc_spec.spec.yaml_source import Node
 
 PRIMS = ", ".join(p.value for p in PrimitiveType)
 TASK_KEYS = ("name", "o1", "o2", "vkc", "outputs", "warm_start", "description")
+LOOP_KEYS = ("o1", "o2", "vkc", "warm_start")  # a task with none of them is in joint space
+JOINT_TASK = "or none of o1, o2, vkc and warm_start for a joint-space task (joint outputs only)"
 OUTPUT_KEYS = ("coord", "joint", "mode", "weight", "kp", "conflict_weight")
 
 
@@ -58,6 +60,14 @@ def tasks(
         robot, object_names, default_kp, overrides, errors, _declared_coords(items), {}, set()
     )
     out = [errors.attempt(_task, i, item, scope) for i, item in enumerate(items)]
+    if None not in out and all(t is not None and t.joint_space for t in out):
+        raise SpecError(
+            node.loc,
+            "tasks",
+            "every task is a joint-space task: a spec needs at least one task with o1, o2 and "
+            "a vkc (the loop the controller closes)",
+            "a task with o1, o2 and a vkc of six primitives; joint-space tasks come on top",
+        )
     return tuple(t for t in out if t is not None)
 
 
@@ -66,10 +76,12 @@ def _task(i: int, item: Node, scope: _Scope) -> TaskSpec | None:
     key = f"tasks[{i}]"
     m = Mapping(item, key, TASK_KEYS, errors)
     name = errors.attempt(_name, m, key, scope)
+    if not any(m.has(k) for k in LOOP_KEYS):
+        return _joint_task(m, item, key, name, scope)
     o1 = errors.attempt(_o1, m, key, scope)
     o2 = errors.attempt(_o2, m, key, scope)
     before = len(errors)
-    vkc_node = errors.attempt(m.require, "vkc", f"a list of six primitives ({PRIMS})")
+    vkc_node = errors.attempt(m.require, "vkc", f"a list of six primitives ({PRIMS}); {JOINT_TASK}")
     vkc = (
         None
         if vkc_node is None
@@ -89,6 +101,24 @@ def _task(i: int, item: Node, scope: _Scope) -> TaskSpec | None:
     return TaskSpec(name, o1, o2, vkc, outputs, warm, item.loc)
 
 
+def _joint_task(
+    m: Mapping, item: Node, key: str, name: str | None, scope: _Scope
+) -> TaskSpec | None:
+    """A joint-space task: no o1, o2, VKC or warm start; every output is ``joint: NAME``."""
+    outputs = scope.errors.attempt(
+        lambda: _outputs(
+            m.require("outputs", "a list of joint outputs {joint: NAME, mode: ...}"),
+            f"{key}.outputs",
+            name or key,
+            [],
+            scope,
+        )
+    )
+    if name is None or outputs is None:
+        return None
+    return TaskSpec(name, "", "", (), outputs, (), item.loc)
+
+
 def _name(m: Mapping, key: str, scope: _Scope) -> str:
     node = m.require("name", IDENT_VALID)
     name = identifier(node, f"{key}.name")
@@ -100,7 +130,7 @@ def _name(m: Mapping, key: str, scope: _Scope) -> str:
 
 def _o1(m: Mapping, key: str, scope: _Scope) -> str:
     names = ["world", *(scope.object_names or [])]
-    node = m.require("o1", ", ".join(names))
+    node = m.require("o1", f"{', '.join(names)}; {JOINT_TASK}")
     o1 = as_str(node, f"{key}.o1")
     if o1 not in names and scope.object_names is None:  # maybe the object whose name is wrong
         raise Skipped(node.loc, f"{key}.o1", "not checked: an object's name is in error")
@@ -115,7 +145,7 @@ def _o2(m: Mapping, key: str, scope: _Scope) -> str:
     valid = "'tool' or a link the robot's joints move" + (
         "" if robot is None else f" ({', '.join(moved)})"
     )
-    node = m.require("o2", valid)
+    node = m.require("o2", f"{valid}; {JOINT_TASK}")
     o2 = as_str(node, f"{key}.o2")
     if robot is None:
         return o2
@@ -244,6 +274,14 @@ def _target(
     robot = scope.robot
     joint_names = None if robot is None else [j.name for j in robot.joints]
     shown = ", ".join(coords) if coords is not None else "a coordinate of this task's VKC"
+    if coords == [] and m.has("coord"):  # a joint-space task
+        joints = "a movable joint" if joint_names is None else ", ".join(joint_names)
+        raise SpecError(
+            item.loc,
+            f"{key}.coord",
+            "this task has no VKC (a joint-space task): its outputs are joints",
+            f"joint: one of {joints}; or give the task o1, o2 and a vkc",
+        )
     if m.has("coord") == m.has("joint"):
         raise SpecError(
             item.loc,
