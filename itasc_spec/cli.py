@@ -70,6 +70,14 @@ def cmd_check(args: argparse.Namespace) -> int:
     from itasc_spec.diagnostics import check_model, format_report, parse_q
 
     model = _load(args)
+    if args.q_csv is not None:
+        from itasc_spec.diagnostics import path
+
+        along = path.check_path(model, path.read_q_csv(model, args.q_csv))
+        print(path.format_path_report(model, along))
+        sys.stdout.flush()
+        raise_errors(f.as_error() for f in along.failures(args.strict))
+        return 0
     report = check_model(model, parse_q(model, args.q))
     print(format_report(report))
     sys.stdout.flush()
@@ -83,6 +91,11 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     from itasc_spec.model.analysis import analyse_rows
 
     model = _load(args)
+    if args.q_csv is not None:
+        from itasc_spec.diagnostics import path
+
+        print("\n".join(path.inspect_path(model, path.read_q_csv(model, args.q_csv))))
+        return 0
     inputs = model.default_inputs(parse_q(model, args.q))
     out = model.analysis_function()(**inputs)
     c_y = np.asarray(out["C_y"])
@@ -132,6 +145,18 @@ def _spec_args(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _q_args(p: argparse.ArgumentParser) -> None:
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--q", type=float, nargs="+", help="joint configuration (default nominal_q)")
+    where.add_argument(
+        "--q-csv",
+        metavar="FILE",
+        help="along the configurations of a CSV, one per line (n joint values [rad|m], in "
+        "the robot's order or that of a header line of joint names): every finding with the "
+        "lines it occurs at, and the range of eqs. 27/28",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     from itasc_spec.backends.registry import TARGETS
 
@@ -169,12 +194,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="well-posedness at nominal_q: J_f, A, C_y, unconstrained directions, eqs. 27-28",
     )
     _spec_args(p)
-    p.add_argument("--q", type=float, nargs="+", help="joint configuration (default nominal_q)")
+    _q_args(p)
     p.add_argument("--strict", action="store_true", help="exit 2 on warnings too")
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("inspect", help="print each output's mode, compliance, stiffness, damping")
     _spec_args(p)
-    p.add_argument("--q", type=float, nargs="+", help="joint configuration (default nominal_q)")
+    _q_args(p)
     p.set_defaults(func=cmd_inspect)
     p = sub.add_parser(
         "bench", help="step latency: generated C vs Python loader, CasADi, reference"

@@ -57,19 +57,28 @@ def parse_q(model: Model, values: Sequence[float] | None) -> np.ndarray | None:
     return np.array(values, dtype=float)
 
 
-def check_model(model: Model, q: np.ndarray | None = None) -> Report:
-    """Run every check at ``q`` (default robot.nominal_q)."""
+def check_model(
+    model: Model,
+    q: np.ndarray | None = None,
+    guess: np.ndarray | None = None,
+    spec_checks: bool = True,
+) -> Report:
+    """Run every check at ``q`` (default robot.nominal_q), the loops closed from ``guess``
+    (default: the spec's warm start). ``spec_checks`` False leaves out the checks of the spec
+    alone (plausibility, velocity limits), which do not depend on q (along a path, they are
+    run once)."""
     spec = model.spec
     q = np.array(spec.robot.nominal_q if q is None else q, dtype=float)
     report = Report(spec, q)
     findings = report.findings
-    findings.extend(check_plausibility(spec))
-    findings.extend(check_velocity_limits(model))
+    if spec_checks:
+        findings.extend(check_plausibility(spec))
+        findings.extend(check_velocity_limits(model))
     # a VKC singular for every χ neither closes nor is regular anywhere: the closure and J_f
     # findings of its task would blame the configuration
-    broken = {f.subjects[0] for f in findings if f.code == "vkc-structural"}
+    broken = {spec.tasks[d.task].name for d in model.vkc_defects}
     broken_keys = {task_key(spec, t) for t in spec.tasks if t.name in broken}
-    closed, warm_start = close_tasks(model, q, report)
+    closed, warm_start = close_tasks(model, q, report, guess)
     findings[:] = [f for f in findings if not (f.code == "closure" and f.subjects[0] in broken)]
     for state, f in closed:
         if state.task.name not in broken:

@@ -64,7 +64,7 @@ def close_robustly(f: ca.Function, q: np.ndarray, chi0: np.ndarray) -> tuple[np.
 
 
 def close_tasks(
-    model: Model, q: np.ndarray, report: Report
+    model: Model, q: np.ndarray, report: Report, guess: np.ndarray | None = None
 ) -> tuple[list[tuple[TaskState, ca.Function]], Finding | None]:
     """Close every task's loop at ``q``: a :class:`TaskState` per task in ``report.tasks``, a
     ``closure`` error per task that does not close. Returns the tasks that closed (with their
@@ -79,10 +79,10 @@ def close_tasks(
     model_error: SpecError | None = None
     if not model.vkc_defects:  # else vkc-structural says why, and nothing closes regularly
         try:
-            chi_model = model.closed_chi(q)
+            chi_model = model.closed_chi(q, guess)
         except SpecError as failure:
             model_error = failure
-    warm = model.warm_start()
+    warm = model.warm_start() if guess is None else np.asarray(guess, dtype=float).ravel()
     closed: list[tuple[TaskState, ca.Function]] = []
     for ti, (task, f) in enumerate(zip(spec.loop_tasks, functions, strict=True)):
         if chi_model is not None:

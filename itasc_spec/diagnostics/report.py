@@ -67,6 +67,40 @@ def analysis_table(rows: Sequence[RowAnalysis], equations: bool = False) -> list
     return _table(("output", "mode", "w", "kp [1/s]", "C_y,ii", stiff, damp), body)
 
 
+def _span(values: list[tuple[float, int]], unit: str) -> str:
+    """``least (line a) … most (line b)`` of (value, line) pairs; ``-`` if none is a number."""
+    known = [(v, line) for v, line in values if not math.isnan(v)]
+    if not known:
+        return "-"
+    lo, hi = min(known, key=lambda p: p[0]), max(known, key=lambda p: p[0])
+    if lo[0] == hi[0] or abs(hi[0] - lo[0]) <= 1e-9 * abs(hi[0]):  # constant, up to rounding
+        return _num(lo[0], unit)
+    return f"{_num(lo[0], unit)} (line {lo[1]}) … {_num(hi[0], unit)} (line {hi[1]})"
+
+
+def range_table(tables: Sequence[tuple[Sequence[RowAnalysis], int]]) -> list[str]:
+    """The per-output table along a path: 𝔆_y,ii, eq. 27 stiffness and eq. 28 damping as their
+    range over the configurations, each end with the line of the path it occurs at."""
+    first = tables[0][0]
+    body: list[tuple[str, ...]] = []
+    for i, r in enumerate(first):
+        cu = "m/N" if r.row.linear else "rad/(N·m)"
+        col = [(rows[i], line) for rows, line in tables]
+        body.append(
+            (
+                f"{r.row.task}.{r.row.name}",
+                r.row.mode.value,
+                f"{r.weight:g}",
+                f"{r.kp:g}",
+                _span([(a.compliance, line) for a, line in col], cu),
+                _span([(a.stiffness, line) for a, line in col], r.stiffness_unit),
+                _span([(a.damping, line) for a, line in col], r.damping_unit),
+            )
+        )
+    header = ("output", "mode", "w", "kp [1/s]", "C_y,ii", "stiffness", "damping")
+    return _table(header, body)
+
+
 def format_report(report: Report) -> str:
     spec = report.spec
     lines = [

@@ -214,11 +214,13 @@ class Model:
             params[compliance_input(obj)] = np.array(o.compliance)
         return params
 
-    def default_inputs(self, q: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    def default_inputs(
+        self, q: np.ndarray | None = None, guess: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
         """A complete, consistent set of step inputs at ``q`` (default nominal_q): q_cmd = q,
         no external torque, the loop closed, setpoints at the current outputs, zero forces."""
         q = np.array(self.spec.robot.nominal_q if q is None else q, dtype=float)
-        chi = self.closed_chi(q)
+        chi = self.closed_chi(q, guess)
         base = {
             "q": q,
             "q_cmd": q.copy(),
