@@ -1,0 +1,44 @@
+# expect: tasks[0].o2: link 'panda_leftfinger' is moved by a joint that is not on the chain from the root to robot.tip (panda_link8)
+# expect-line: 23
+# o2 on a finger of the Panda's gripper: its joint is not one of the controlled joints
+name: panda_press
+description: Panda pressing a flat pad down on a compliant table
+robot:
+  urdf: example-robot-data:panda_description/urdf/panda.urdf
+  tip: panda_link8                  # the flange
+  # the pad's centre: the hand's TCP (panda_hand is turned -45° about the flange's z)
+  tool: {xyz: [0, 0, 0.1034], rpy: [0, 0, -0.7854]}
+  # K_q of the FCI joint impedance [N·m/rad] (libfranka's example gains)
+  joint_stiffness: [600, 600, 600, 600, 250, 150, 50]
+  # the pad 1 cm above the table at (0.5, 0, 0.1), pointing down
+  nominal_q: [0.0, 0.2467, 0.0, -2.4005, 0.0, 2.6472, 0.7854]
+objects:
+  - name: table
+    description: the table's top, 0.1 m above the robot's base, z up; a rubber mat on it
+    pose: {xyz: [0.5, 0, 0.1], rpy: [0, 0, 0]}
+    compliance: [1.0e-5, 1.0e-5, 2.0e-4, 0, 0, 0]   # [m/N] x3 (5 kN/m normal), [rad/(N·m)] x3
+tasks:
+  - name: press
+    o1: table
+    o2: panda_leftfinger
+    vkc:
+      - {type: trans_x, coord: x}
+      - {type: trans_y, coord: y}
+      - {type: trans_z, coord: z}
+      - {type: rot_z, coord: yaw}
+      - {type: rot_y, coord: pitch}
+      - {type: rot_x, coord: roll}
+    warm_start: {x: 0, y: 0, z: 0.01, yaw: 0, pitch: 0, roll: 0}   # roll: π is found
+    outputs:
+      - {coord: x, mode: position}
+      - {coord: y, mode: position}
+      - {coord: z, mode: force, kp: 4}
+      - {coord: yaw, mode: position}
+      - {coord: pitch, mode: position}
+      - {coord: roll, mode: position}
+solver:
+  joint_weights: 1
+  damping: 0.01
+control:
+  period: 0.001                     # the FCI's 1 kHz
+  kp: 5.0
