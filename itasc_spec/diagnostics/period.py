@@ -3,7 +3,8 @@
 Position- and torque-level robot interfaces run between 10 kHz and 10 Hz: EtherCAT servo
 drives at 1–8 kHz, KUKA FRI (LWR 4+) at 1 ms to 100 ms, Franka FCI at 1 ms, ABB EGM at 4 ms,
 UR RTDE at 2 ms (e-Series) or 8 ms (CB3), KUKA RSI at 4 or 12 ms. ``control.period`` outside
-[1e-4 s, 0.1 s] is flagged; a period of 10 or more is most likely a rate in Hz.
+[1e-4 s, 0.1 s] is flagged (the loader refuses periods outside the controller's range [1 µs,
+1 s], and calls one of 10 or more a rate in Hz).
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from itasc_spec.spec.schema import Spec
 
 PERIOD_MIN = 1e-4  # [s] 10 kHz
 PERIOD_MAX = 0.1  # [s] 10 Hz
-HERTZ_LIKE = 10.0  # [s] from here on, the number is most likely a rate in Hz
 
 
 def check_period(spec: Spec) -> list[Finding]:
@@ -25,8 +25,6 @@ def check_period(spec: Spec) -> list[Finding]:
         f"a period of {period:g} s ({rate:.4g} Hz) is outside what robot interfaces run at "
         f"({1 / PERIOD_MAX:g} Hz to {1e-3 / PERIOD_MIN:g} kHz)"
     )
-    if period >= HERTZ_LIKE:
-        message += f"; it is in seconds: {period:g} Hz would be period {1 / period:.4g}"
     return [
         Finding(
             "warning",

@@ -4,9 +4,8 @@ be plausible, and the thresholds (with their derivations) are in docs/spec.md.
 - :mod:`.vkc_structure`: ``vkc-structural``, a VKC singular for every χ (an error);
 - :mod:`.angles`: ``angle-degrees``, angles above a full turn (degrees written for rad);
 - :mod:`.reach`: ``length-reach``, tools, objects and warm starts far beyond the reach;
-- :mod:`.object_compliance`: ``compliance-stiffness``, a compliance that looks like a stiffness;
-- :mod:`.loop_gain`: ``kp-period``, K_p T large enough for the sampled loop to ring or diverge
-  (an error from K_p T = 2 on);
+- :mod:`.object_compliance`: ``compliance-soft``, a compliance softer than any surface (mm/N?);
+- :mod:`.loop_gain`: ``kp-period``, K_p T large enough for the sampled loop to ring with lag;
 - :mod:`.period`: ``period-range``, a control period no robot interface runs at.
 """
 

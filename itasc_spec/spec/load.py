@@ -34,6 +34,7 @@ DEFAULT_KP = 2.0  # [1/s]
 DEFAULT_DAMPING = 0.01
 DEFAULT_CLOSURE_ITERATIONS = 4
 DEFAULT_PERIOD = 0.001  # [s], the LWR's FRI at 1 kHz
+HERTZ_LIKE = (10.0, 1e5)  # [s] a "period" in here is a rate in Hz (10 Hz to 100 kHz)
 TOP_KEYS = ("name", "description", "robot", "objects", "tasks", "solver", "control")
 
 
@@ -113,6 +114,17 @@ def _positive(
     value = errors.attempt(as_broadcast, node, key, 1, True, unit)
     if value is None:
         return default
+    if name == "period" and HERTZ_LIKE[0] <= value[0] <= HERTZ_LIKE[1]:
+        errors.add(
+            SpecError(
+                node.loc,
+                key,
+                f"a period of {value[0]:g} s looks like a rate in Hz: {value[0]:g} Hz is a "
+                f"period of {1 / value[0]:.4g} s",
+                f"the period in seconds; the controller's range: {parameter_range(name).text()}",
+            )
+        )
+        return value[0]
     errors.attempt(check_range, node, key, [value[0]], name, period)
     return value[0]
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from itasc_spec.errors import SpecError
+from itasc_spec.errors import Location, SpecError
+from itasc_spec.ranges import parameter_range
 from itasc_spec.spec.collect import Errors
 from itasc_spec.spec.names import IDENT_VALID, identifier
 from itasc_spec.spec.reader import Mapping, as_list, as_pose, as_vector, check_range
@@ -16,6 +17,7 @@ COMPLIANCE_VALID = (
     "[m/N, rad/(N·m)]"
 )
 RIGID = tuple((0.0,) * 6 for _ in range(6))
+STIFFNESS_LIKE = 100.0  # a "compliance" from here on is a stiffness written for its inverse
 
 
 def compliance(node: Node, key: str, errors: Errors) -> tuple[tuple[float, ...], ...]:
@@ -27,9 +29,10 @@ def compliance(node: Node, key: str, errors: Errors) -> tuple[tuple[float, ...],
         for i, v in enumerate(diag):
             if v < 0:
                 errors.add(SpecError(items[i].loc, f"{key}[{i}]", f"must be >= 0, got {v}", valid))
-        full = [diag[i] if i == j else 0.0 for i in range(6) for j in range(6)]
         if min(diag) >= 0:  # a negative value is its own error above
-            errors.attempt(check_range, node, key, full, "compliance", loc=node.loc)
+            _in_range(
+                diag, [items[i].loc for i in range(6)], [f"{key}[{i}]" for i in range(6)], errors
+            )
         return tuple(tuple(diag[i] if i == j else 0.0 for j in range(6)) for i in range(6))
     if len(items) != 6:
         raise SpecError(node.loc, key, f"expected 6 rows or values, got {len(items)}", valid)
@@ -40,8 +43,48 @@ def compliance(node: Node, key: str, errors: Errors) -> tuple[tuple[float, ...],
         raise SpecError(node.loc, key, "matrix is not symmetric", valid)
     if float(np.linalg.eigvalsh(mat).min()) < -1e-12 * scale:
         raise SpecError(node.loc, key, "matrix is indefinite (negative eigenvalue)", valid)
-    check_range(node, key, [v for row in rows for v in row], "compliance", loc=node.loc)
+    diagonal = [rows[i][i] for i in range(6)]
+    locs = [items[i].value[i].loc for i in range(6)]
+    if _in_range(diagonal, locs, [f"{key}[{i}][{i}]" for i in range(6)], errors):
+        check_range(node, key, [v for row in rows for v in row], "compliance", loc=node.loc)
     return rows
+
+
+def _in_range(
+    diagonal: list[float] | tuple[float, ...],
+    locs: list[Location],
+    keys: list[str],
+    errors: Errors,
+) -> bool:
+    """Each diagonal entry within the controller's range (:mod:`itasc_spec.ranges`, at most 1
+    m/N or rad/(N·m)); one above it is a stiffness written where its inverse belongs, and says
+    so. False if any is out of range."""
+    rng = parameter_range("compliance")
+    ok = True
+    for i, (value, loc, key) in enumerate(zip(diagonal, locs, keys, strict=True)):
+        if rng.accepts(value, 7 * i):
+            continue
+        ok = False
+        unit, inverse = ("m/N", "N/m") if i < 3 else ("rad/(N·m)", "N·m/rad")
+        if value >= STIFFNESS_LIKE:
+            message = (
+                f"a compliance of {value:g} {unit} looks like a stiffness: a stiffness of "
+                f"{value:g} {inverse} is a compliance of {1 / value:.3g} {unit}"
+            )
+        else:
+            message = (
+                f"{value:g} {unit} is out of the controller's range: a compliance above "
+                f"{rng.hi:g} {unit} is softer than a {1 / rng.hi:g} {inverse} spring"
+            )
+        errors.add(
+            SpecError(
+                loc,
+                key,
+                message,
+                f"a compliance [{unit}] = 1/stiffness; the controller's range: {rng.text()}",
+            )
+        )
+    return ok
 
 
 def _pose(m: Mapping, key: str) -> Pose:

@@ -1,4 +1,4 @@
-# expect: objects[0].compliance: out of the controller's range
+# expect: objects[0].compliance[0]: out of the controller's range
 # expect-line: 14
 # an object compliance of 5 m/N (a 0.2 N/m spring), above the ceiling of 1
 name: cylinder_lwr

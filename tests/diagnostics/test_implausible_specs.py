@@ -29,7 +29,7 @@ PLAUSIBILITY = {
     "vkc-structural",
     "angle-degrees",
     "length-reach",
-    "compliance-stiffness",
+    "compliance-soft",
     "kp-period",
     "period-range",
 }
@@ -81,7 +81,7 @@ def test_the_structural_vkc_is_not_blamed_on_the_configuration() -> None:
 
 
 # one warning, one error, one of two findings at one key; every subprocess costs about a second
-CLI_SAMPLE = ["compliance_stiffness", "tool_rpy_degrees", "kp_rings"]
+CLI_SAMPLE = ["compliance_angular_soft", "tool_rpy_degrees", "kp_rings"]
 
 
 @pytest.mark.parametrize("stem", CLI_SAMPLE)
@@ -106,10 +106,17 @@ def test_compile_prints_the_warning_and_strict_makes_it_fatal(stem: str, tmp_pat
     assert not strict.exists()
 
 
-def test_a_diverging_gain_is_an_error_without_strict(tmp_path: Path) -> None:
-    path = CORPUS / "kp_diverges.yaml"
+def test_a_unit_slip_beyond_the_controllers_range_is_named(tmp_path: Path) -> None:
+    """Beyond the controller's range (itasc_spec.ranges) the loader refuses a value; where that
+    is a unit slip, its one line says which: a stiffness for a compliance, Hz for a period."""
+    text = (TESTS / "bad_specs" / "compliance_stiffness.yaml").read_text(encoding="utf-8")
+    path = tmp_path / "spec.yaml"
+    path.write_text(text.replace("control: {period: 0.001", "control: {period: 500"), "utf-8")
     proc = run_cli("check", str(path))
-    assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    (err,) = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
-    assert ": control.kp: kp·period = 5000 /s × 0.001 s = 5 for cyl.h" in err
-    assert "valid: kp <= 250 /s at period 0.001 s" in err
+    assert proc.returncode == 2 and proc.stdout == "" and "Traceback" not in proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 2, lines  # both in one run, in file order
+    stiffness = ": objects[0].compliance[2]: a compliance of 10000 m/N looks like a stiffness"
+    assert stiffness in lines[0]
+    assert "is a compliance of 0.0001 m/N" in lines[0]
+    assert ": control.period: a period of 500 s looks like a rate in Hz" in lines[1]

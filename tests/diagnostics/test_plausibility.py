@@ -43,9 +43,7 @@ PERIOD = "  period: 0.001 "
     [
         (250, []),  # K_p T = 1/4: real double pole 1/2 with one period of lag
         (251, [("warning", "kp-period", "control.kp")]),
-        (1000, [("warning", "kp-period", "control.kp")]),  # deadbeat, but rings with lag
-        (1999, [("warning", "kp-period", "control.kp")]),
-        (2000, [("error", "kp-period", "control.kp")]),  # |1 − K_p T| = 1
+        (1000, [("warning", "kp-period", "control.kp")]),  # deadbeat; on the edge with lag
     ],
 )
 def test_kp_period_thresholds(tmp_path: Path, kp: float, want: list[tuple[str, str, str]]) -> None:
@@ -81,11 +79,15 @@ def test_angle_threshold_is_a_full_turn(tmp_path: Path) -> None:
 
 def test_compliance_thresholds(tmp_path: Path) -> None:
     comp = "compliance: [0, 0, 0, 0, 0, 0]"
-    assert _codes(tmp_path, (comp, "compliance: [1, 0.01, 0, 0, 0, 10]")) == []
-    assert _codes(tmp_path, (comp, "compliance: [1.01, 0, 0, 0, 10.1, 0]")) == [
-        ("warning", "compliance-stiffness", "objects[0].compliance[0]"),
-        ("warning", "compliance-stiffness", "objects[0].compliance[4]"),
+    assert _codes(tmp_path, (comp, "compliance: [0.01, 0.01, 0, 0, 0, 0.1]")) == []
+    assert _codes(tmp_path, (comp, "compliance: [0.0101, 0, 0, 0, 0.101, 0]")) == [
+        ("warning", "compliance-soft", "objects[0].compliance[0]"),
+        ("warning", "compliance-soft", "objects[0].compliance[4]"),
     ]
+    with pytest.raises(itasc_spec.SpecError, match="out of the controller's range"):
+        _codes(tmp_path, (comp, "compliance: [1.01, 0, 0, 0, 0, 0]"))  # the loader's range
+    with pytest.raises(itasc_spec.SpecError, match="looks like a stiffness"):
+        _codes(tmp_path, (comp, "compliance: [0, 0, 100, 0, 0, 0]"))
 
 
 def test_reach_thresholds(tmp_path: Path) -> None:
@@ -140,9 +142,9 @@ def test_the_thresholds_are_written_in_the_docs() -> None:
         "\\|value\\| > 2π = 6.2832",
         "a tool longer than 2 R",
         "farther than 2 (R + L)",
-        "above 1 m/N (linear) or 10 rad/(N·m) (angular)",
-        "K_p·T > 1/4",
-        "an error from K_p·T ≥ 2 on",
+        "above 1e-2 m/N (linear) or 0.1 rad/(N·m) (angular)",
+        "1/4 < K_p·T ≤ 1",
+        "the loader refuses K_p·T > 1",
         "[1e-4 s, 0.1 s]",
         "e_{k+1} = (1 − K_p T) e_k",
         "z² − z + K_p T = 0",

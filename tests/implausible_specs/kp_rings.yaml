@@ -1,5 +1,5 @@
-# expect: warning tasks[0].outputs[2].kp @29: the error changes sign every step
-# one output's kp 1500 /s at 1 kHz: kp·period = 1.5
+# expect: warning tasks[0].outputs[2].kp @29: on the edge of instability
+# one output's kp 1000 /s at 1 kHz: kp·period = 1, the loader's limit (deadbeat on a perfect robot)
 name: cylinder_lwr
 robot:
   urdf: lwr
@@ -26,7 +26,7 @@ tasks:
     outputs:
       - {coord: h, mode: impedance, weight: 0.8}
       - {coord: theta, mode: impedance, weight: 0.8}
-      - {coord: r, mode: position, kp: 1500}
+      - {coord: r, mode: position, kp: 1000}
       - {coord: alpha, mode: position}
       - {coord: beta, mode: position}
       - {coord: gamma, mode: position}

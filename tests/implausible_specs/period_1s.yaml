@@ -1,5 +1,5 @@
 # expect: warning control.period @35: a period of 1 s (1 Hz) is outside what robot interfaces run at
-# expect: error control.kp @35: kp·period = 5 /s × 1 s = 5
+# (the kp is 0.2 /s: at 1 s, kp·period must stay <= 1, and here below 1/4)
 # a period of 1 s
 name: cylinder_lwr
 robot:
@@ -32,4 +32,4 @@ tasks:
       - {coord: beta, mode: position}
       - {coord: gamma, mode: position}
 solver: {joint_weights: 1, damping: 0.01, closure_iterations: 4}
-control: {period: 1, kp: 5.0}
+control: {period: 1, kp: 0.2}

@@ -1,5 +1,6 @@
-# expect: error control.kp @34: diverges even if the robot followed q_cmd exactly
-# kp 5000 /s at 1 kHz: kp·period = 5, the error grows ×4 per step
+# expect: objects[0].compliance[0][0]: a compliance of 5000 m/N looks like a stiffness
+# expect-line: 15
+# a 6×6 compliance written as a stiffness matrix
 name: cylinder_lwr
 robot:
   urdf: lwr
@@ -10,7 +11,13 @@ robot:
 objects:
   - name: cylinder
     pose: {xyz: [-1, 0, 0.5], rpy: [0, 0, 0]}
-    compliance: [0, 0, 0, 0, 0, 0]
+    compliance:
+      - [5000, 0, 0, 0, 0, 0]
+      - [0, 5000, 0, 0, 0, 0]
+      - [0, 0, 0, 0, 0, 0]
+      - [0, 0, 0, 0, 0, 0]
+      - [0, 0, 0, 0, 0, 0]
+      - [0, 0, 0, 0, 0, 0]
 tasks:
   - name: cyl
     o1: cylinder
@@ -31,4 +38,4 @@ tasks:
       - {coord: beta, mode: position}
       - {coord: gamma, mode: position}
 solver: {joint_weights: 1, damping: 0.01, closure_iterations: 4}
-control: {period: 0.001, kp: 5000}
+control: {period: 0.001, kp: 5.0}

@@ -1,6 +1,6 @@
-# expect: warning control.period @35: it is in seconds: 1000 Hz would be period 0.001
-# expect: error control.kp @35: kp·period = 5 /s × 1000 s
-# the rate in Hz written as the period
+# expect: objects[0].compliance[2]: a compliance of 10000 m/N looks like a stiffness
+# expect-line: 14
+# a stiffness [N/m] where the compliance [m/N] belongs
 name: cylinder_lwr
 robot:
   urdf: lwr
@@ -11,7 +11,7 @@ robot:
 objects:
   - name: cylinder
     pose: {xyz: [-1, 0, 0.5], rpy: [0, 0, 0]}
-    compliance: [0, 0, 0, 0, 0, 0]
+    compliance: [0, 0, 10000, 0, 0, 0]
 tasks:
   - name: cyl
     o1: cylinder
@@ -32,4 +32,4 @@ tasks:
       - {coord: beta, mode: position}
       - {coord: gamma, mode: position}
 solver: {joint_weights: 1, damping: 0.01, closure_iterations: 4}
-control: {period: 1000, kp: 5.0}
+control: {period: 0.001, kp: 5.0}

@@ -1,5 +1,6 @@
-# expect: warning objects[0].compliance[2] @13: a compliance of 10000 m/N looks like a stiffness
-# a stiffness [N/m] where the compliance [m/N] belongs
+# expect: control.period: a period of 1000 s looks like a rate in Hz: 1000 Hz is a period of 0.001 s
+# expect-line: 35
+# the rate in Hz written as the period
 name: cylinder_lwr
 robot:
   urdf: lwr
@@ -10,7 +11,7 @@ robot:
 objects:
   - name: cylinder
     pose: {xyz: [-1, 0, 0.5], rpy: [0, 0, 0]}
-    compliance: [0, 0, 10000, 0, 0, 0]
+    compliance: [0, 0, 0, 0, 0, 0]
 tasks:
   - name: cyl
     o1: cylinder
@@ -31,4 +32,4 @@ tasks:
       - {coord: beta, mode: position}
       - {coord: gamma, mode: position}
 solver: {joint_weights: 1, damping: 0.01, closure_iterations: 4}
-control: {period: 0.001, kp: 5.0}
+control: {period: 1000, kp: 5.0}

@@ -1,6 +1,6 @@
-# expect: warning objects[0].compliance[0][0] @15: a compliance of 5000 m/N
-# expect: warning objects[0].compliance[1][1] @16: is a compliance of 0.0002 m/N
-# a 6×6 compliance written as a stiffness matrix
+# expect: objects[0].compliance[5]: a compliance of 200 rad/(N·m) looks like a stiffness
+# expect-line: 14
+# a torsional stiffness [N·m/rad] where its compliance belongs
 name: cylinder_lwr
 robot:
   urdf: lwr
@@ -11,13 +11,7 @@ robot:
 objects:
   - name: cylinder
     pose: {xyz: [-1, 0, 0.5], rpy: [0, 0, 0]}
-    compliance:
-      - [5000, 0, 0, 0, 0, 0]
-      - [0, 5000, 0, 0, 0, 0]
-      - [0, 0, 0, 0, 0, 0]
-      - [0, 0, 0, 0, 0, 0]
-      - [0, 0, 0, 0, 0, 0]
-      - [0, 0, 0, 0, 0, 0]
+    compliance: [0, 0, 1.0e-4, 0, 0, 200]
 tasks:
   - name: cyl
     o1: cylinder
