@@ -95,7 +95,8 @@ def _task(i: int, item: Node, scope: _Scope) -> TaskSpec | None:
             m.require("outputs", "a list of outputs"), f"{key}.outputs", name or key, coords, scope
         )
     )
-    if None in (name, o1, o2, vkc, warm, outputs):
+    # an empty VKC (``vkc: []``) is read as () with its error recorded
+    if None in (name, o1, o2, vkc, warm, outputs) or not vkc:
         return None
     assert name and o1 and o2 and vkc and warm and outputs
     return TaskSpec(name, o1, o2, vkc, outputs, warm, item.loc)

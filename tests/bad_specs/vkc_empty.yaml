@@ -1,0 +1,28 @@
+# expect: tasks[0].vkc: exactly six primitives, got 0
+# expect-line: 19
+# an empty VKC (the loader once tripped over it: found by the fuzzer)
+name: cylinder_lwr
+robot:
+  urdf: lwr
+  tip: lwr_link_ee
+  tool: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}
+  joint_stiffness: 1000
+  nominal_q: [0.0, 0.42, 0.0, -1.27, 0.0, 1.45, 0.0]
+objects:
+  - name: cylinder
+    pose: {xyz: [-1, 0, 0.5], rpy: [0, 0, 0]}
+    compliance: [0, 0, 0, 0, 0, 0]
+tasks:
+  - name: cyl
+    o1: cylinder
+    o2: tool
+    vkc: []
+    warm_start: {h: -0.05, theta: 1.5708, r: -0.45, alpha: 3.1416, beta: 0}
+    outputs:
+      - {coord: h, mode: impedance, weight: 0.8}
+      - {coord: theta, mode: impedance, weight: 0.8}
+      - {coord: r, mode: position}
+      - {coord: alpha, mode: position}
+      - {coord: beta, mode: position}
+solver: {joint_weights: 1, damping: 0.01, closure_iterations: 4}
+control: {period: 0.001, kp: 5.0}
