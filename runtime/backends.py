@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 from itasc_spec.model import Model
+from itasc_spec.provenance import require_built_from
 from runtime.controllers import CasadiController, Controller
 
 BACKENDS = ("casadi", "c", "c-float", "fmu")  # c-float: the C library built with float reals
@@ -45,7 +46,9 @@ def _is_built(folder: Path, model: Model) -> bool:
 
 def make_controller(model: Model, backend: str, workdir: Path) -> Controller:
     """Build the controller of ``model`` with ``backend``; generated files are cached in
-    ``workdir`` by spec hash, so repeated runs of one spec compile once."""
+    ``workdir`` by spec hash, so repeated runs of one spec compile once. A build whose
+    manifest names another spec than ``model``'s is refused
+    (:class:`~itasc_spec.provenance.StaleBuild`), never run."""
     params = model.default_parameters()
     if backend == "casadi":
         return CasadiController(model.step_function(), params)
@@ -56,8 +59,7 @@ def make_controller(model: Model, backend: str, workdir: Path) -> Controller:
         folder = build_dir(model, workdir, backend)
         if not _is_built(folder, model):
             c.emit(model, folder, c.CConfig(precision=precision))
-        controller = c.load(folder).controller(params)
-        return controller
+        return c.load(folder, spec=model).controller(params)  # refuses a stale build
     if backend == "fmu":
         from itasc_spec.backends import fmu
         from itasc_spec.backends.fmu.controller import FmuController
@@ -65,5 +67,8 @@ def make_controller(model: Model, backend: str, workdir: Path) -> Controller:
         folder = build_dir(model, workdir, "fmu")
         if not _is_built(folder, model):
             fmu.emit(model, folder)
+        manifest = folder / "manifest.json"
+        built = json.loads(manifest.read_text(encoding="utf-8"))["spec_sha256"]
+        require_built_from(manifest, built, model)  # refuses a stale build
         return FmuController(folder / f"{model.spec.name}.fmu", params)
     raise NotImplementedError(f"backend '{backend}' is not available yet")

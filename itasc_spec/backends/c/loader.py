@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from itasc_spec.backends.c.config import Status
+from itasc_spec.provenance import SpecLike, require_built_from
 
 # the manifest's c.precision → the C type of NAME_num and its NumPy dtype
 REALS: dict[str, tuple[type[ctypes.c_double] | type[ctypes.c_float], type[np.floating[Any]]]] = {
@@ -489,6 +490,11 @@ class StepBatch:
         self.step: Callable[[int], int] = step  # a closure: the cheapest call from Python
 
 
-def load(folder: str | Path) -> CLibrary:
-    """The C controller built in ``folder`` (by ``compile --target c``)."""
-    return CLibrary(folder)
+def load(folder: str | Path, spec: SpecLike | None = None) -> CLibrary:
+    """The C controller built in ``folder`` (by ``compile --target c``). With ``spec`` (the
+    Spec, Model or spec file it is to run), a :class:`~itasc_spec.provenance.StaleBuild` if the
+    library was built from another version of it (its manifest's spec_sha256)."""
+    lib = CLibrary(folder)
+    if spec is not None:
+        require_built_from(lib.folder / "manifest.json", lib.spec_sha256, spec)
+    return lib

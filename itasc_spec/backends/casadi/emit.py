@@ -11,6 +11,7 @@ import casadi as ca
 from itasc_spec.backends.staging import staged_dir
 from itasc_spec.manifest import manifest
 from itasc_spec.model import Model
+from itasc_spec.provenance import SpecLike, require_built_from
 
 
 def write_manifest(model: Model, folder: Path, extra: dict[str, Any] | None = None) -> Path:
@@ -30,8 +31,11 @@ def emit(model: Model, out: Path) -> list[Path]:
     return [out / f"{name}.casadi", out / "manifest.json"]
 
 
-def load(folder: str | Path) -> tuple[ca.Function, dict[str, Any]]:
-    """The step Function and the manifest of a folder written by :func:`emit`."""
+def load(folder: str | Path, spec: SpecLike | None = None) -> tuple[ca.Function, dict[str, Any]]:
+    """The step Function and the manifest of a folder written by :func:`emit`; with ``spec``,
+    a :class:`~itasc_spec.provenance.StaleBuild` if it was built from another version of it."""
     folder = Path(folder)
     data = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+    if spec is not None:
+        require_built_from(folder / "manifest.json", data["spec_sha256"], spec)
     return ca.Function.load(str(folder / data["function_file"])), data
