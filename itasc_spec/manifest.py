@@ -14,7 +14,7 @@ from itasc_spec.model import Model, startup
 def manifest(model: Model) -> dict[str, Any]:
     """Everything a backend or the runtime needs besides the step Function itself."""
     spec = model.spec
-    defaults = {k: np.asarray(v).tolist() for k, v in model.default_parameters().items()}
+    defaults = {k: np.atleast_1d(v).tolist() for k, v in model.default_parameters().items()}
     return {
         "generator": f"itasc_spec {__version__}",
         "name": spec.name,

@@ -20,6 +20,7 @@ from itasc_spec.backends.fmu.controller import FmuController
 from itasc_spec.diagnostics import check_model
 from itasc_spec.diagnostics.path import check_path, read_q_csv
 from tests.conftest import SPECS, evaluate, random_state, ref_problem, run_cli
+from tests.reference import numpy_controller as ref
 
 EXAMPLES = SPECS / "examples"
 FILES = sorted(EXAMPLES.glob("*.yaml"))
@@ -69,6 +70,27 @@ def test_the_press_starts_on_the_true_roll() -> None:
     model = itasc_spec.load(EXAMPLES / "panda_press.yaml")
     chi = model.closed_chi(np.array(model.spec.robot.nominal_q))
     assert abs(abs(chi[5]) - math.pi) < 1e-6  # the warm start says roll = 0: π is found
+
+
+def test_pressing_down_is_a_negative_tau_y_d() -> None:
+    """docs/spec.md's sign convention on the press: tau_y_d < 0 along the table's z moves the
+    pad down in free space, and the force the pad then exerts pushing down reads tau_y < 0."""
+    model = itasc_spec.load(EXAMPLES / "panda_press.yaml")
+    x = model.default_inputs()
+    z = [r.name for r in model.rows].index("z")
+    tau_y_d = np.zeros(model.m)
+    tau_y_d[z] = -10.0  # press with 10 N
+    out = model.step(**{**x, "tau_y_d": tau_y_d})
+    kp = model.rows[z].kp
+    assert out["ydot_d"][z] < 0 and np.isclose(out["ydot_d"][z], kp * out["C_y"][z] @ tau_y_d)
+    # the table pushes back up on the pad with 10 N: the joint torques of that wrench
+    problem = ref_problem(model)
+    _, j_r = ref.robot_pose_jacobian(problem, x["q"], 0)
+    t_w_o2, _ = ref.robot_pose_jacobian(problem, x["q"], 0)
+    up_in_o2 = t_w_o2[:3, :3].T @ np.array([0.0, 0.0, 10.0])
+    tau_ext = j_r.T @ np.concatenate([up_in_o2, np.zeros(3)])
+    out = model.step(**{**x, "tau_ext": tau_ext})
+    np.testing.assert_allclose(out["tau_y"][z], -10.0, rtol=1e-9)
 
 
 def test_the_ur5_path_is_clean() -> None:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import functools
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from itasc_spec.errors import Location, SpecError, raise_errors
-from itasc_spec.model import se3
+from itasc_spec.model import numeric, se3
 from itasc_spec.model.closure import close_loop
 from itasc_spec.model.compliance import feature_compliance, joint_compliance, output_compliance
 from itasc_spec.model.control import control_law, solve_joint_velocity
@@ -164,8 +165,25 @@ class Model:
         }
 
     def step_function(self) -> ca.Function:
-        """The controller step as a ``casadi.Function`` named after the spec."""
+        """The controller step as a ``casadi.Function`` named after the spec: inputs and
+        outputs by name (``model.inputs``, ``model.outputs``: shapes and units), values
+        CasADi ``DM`` (use :meth:`step` for NumPy)."""
         return self._step
+
+    def step(self, **inputs: Any) -> dict[str, np.ndarray]:
+        """One controller step in NumPy: the step Function on ``inputs`` (by name), every
+        output a float64 array, vectors 1-D and matrices 2-D, no CasADi ``DM``.
+
+        The signals are required: ``q``, ``q_cmd``, ``tau_ext`` (n) [rad|m, N·m|N],
+        ``chi_f_guess`` (6 per loop task) [m|rad], ``y_d``, ``y_d_dot``, ``tau_y_d``,
+        ``tau_y_d_dot`` (m) [m|rad, /s, N|N·m, /s]; the parameters (``w``, ``kp``, ...,
+        ``period``, ``compliance_<object>``) default to :meth:`default_parameters`. Outputs:
+        ``qdot_d``, ``q_cmd_next`` (n), ``chi_f`` (6T), ``closure_residual`` (T), ``y``,
+        ``ydot_d``, ``tau_y`` (m), ``C_y`` (m×m), ``J_vkc`` (6T×6), ``A`` (m×n); units in
+        ``model.outputs``. A wrong name or shape is a KeyError or ValueError naming it."""
+        return numeric.call(
+            self._step, self.inputs, self.outputs, inputs, self.default_parameters()
+        )
 
     @functools.cached_property
     def _step(self) -> ca.Function:
@@ -197,7 +215,11 @@ class Model:
     # --- numeric defaults ----------------------------------------------------------------------
 
     def default_parameters(self) -> dict[str, np.ndarray]:
-        """The spec's values of the run-time parameters, by input name."""
+        """The spec's values of the run-time parameters, by input name: ``w`` (m, 1: the
+        mode weights of eq. 24), ``kp`` (m, 1/s), ``conflict_weights`` (m, 1),
+        ``joint_stiffness`` (n, N·m/rad|N/m), ``joint_weights`` (n, 1), ``damping`` (λ, 1)
+        and ``period`` (s) as 0-d arrays (``float(params["period"])``), and
+        ``compliance_<object>`` (6×6, m/N|rad/(N·m), in the object's frame)."""
         sp = self.spec
         params: dict[str, np.ndarray] = {
             "w": np.array([r.weight for r in self.rows]),
@@ -205,8 +227,8 @@ class Model:
             "conflict_weights": np.array([r.conflict_weight for r in self.rows]),
             "joint_stiffness": np.array(sp.robot.joint_stiffness),
             "joint_weights": np.array(sp.solver.joint_weights),
-            "damping": np.array([sp.solver.damping]),
-            "period": np.array([sp.control.period]),
+            "damping": np.array(sp.solver.damping),
+            "period": np.array(sp.control.period),
         }
         for obj in compliant_objects(sp):
             o = sp.object(obj)
@@ -217,8 +239,11 @@ class Model:
     def default_inputs(
         self, q: np.ndarray | None = None, guess: np.ndarray | None = None
     ) -> dict[str, np.ndarray]:
-        """A complete, consistent set of step inputs at ``q`` (default nominal_q): q_cmd = q,
-        no external torque, the loop closed, setpoints at the current outputs, zero forces."""
+        """A complete, consistent set of step inputs at ``q`` (n, rad|m; default nominal_q),
+        by input name: ``q_cmd = q``, ``tau_ext = 0`` (n), ``chi_f_guess`` the loops closed at
+        q (:meth:`closed_chi` from ``guess``, 6 per loop task, m|rad), ``y_d`` the outputs there
+        (m, m|rad: holding still), ``y_d_dot = tau_y_d = tau_y_d_dot = 0`` (m), and
+        :meth:`default_parameters`. A SpecError if a loop does not close at q."""
         q = np.array(self.spec.robot.nominal_q if q is None else q, dtype=float)
         chi = self.closed_chi(q, guess)
         base = {
@@ -232,7 +257,7 @@ class Model:
             "tau_y_d_dot": np.zeros(self.m),
             **self.default_parameters(),
         }
-        base["y_d"] = np.asarray(self._step(**base)["y"]).ravel()
+        base["y_d"] = self._step(**base)["y"].full().ravel()
         return base
 
     def warm_start(self) -> np.ndarray:
@@ -284,9 +309,10 @@ class Model:
         return search(step, q, ws, self.n_tasks, self.startup_seeds)
 
     def closed_chi(self, q: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
-        """χ_f with the loop closed at ``q``: the start-up search from ``guess`` (or the spec's
-        warm start); a SpecError naming the first task whose loop does not close, or the primitive
-        that makes a VKC singular for every χ."""
+        """χ_f (6 per loop task, in file order; m for translations, rad for rotations) with
+        every loop closed at ``q`` (n, rad|m): the start-up branch search from ``guess`` (6T;
+        default the spec's warm start), as every backend starts. A SpecError naming the first
+        task whose loop does not close, or the primitive that makes a VKC singular for every χ."""
         result = self.close_at_startup(q, guess)
         if np.all(result.closed):
             return result.chi

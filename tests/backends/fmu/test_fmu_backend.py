@@ -114,7 +114,7 @@ def test_model_description_validates_and_names_every_element(cyl: Built) -> None
         value = np.asarray(value, dtype=float)
         if value.size == 1:
             v = by_name.pop(name)
-            assert float(v.start) == float(value[0])
+            assert float(v.start) == float(value.ravel()[0])
             assert v.variability == ("fixed" if name == "period" else "tunable")
             continue
         for idx in np.ndindex(value.shape):
