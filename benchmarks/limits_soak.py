@@ -3,7 +3,7 @@
 1. the instructions of the step Function and of the step with bounds + SNS on its A and ẏ_d°
    (phase 1 does not wire it in; this is the cost it will add): CasADi's SX count, and the
    generated C kernel's per call under callgrind (gcc -O2), when valgrind is installed;
-2. SNS against the LP-then-QP reference (tests/reference/limits_qp.py) at random states and
+2. SNS against the LP-then-QP reference (reference/limits_qp.py) at random states and
    set-points of each spec: s_SNS / s_opt with s_opt for ẏ_d° (the issue's comparison) and for
    ẏ* = A q̇⁰ (what SNS scales; equal to ẏ_d° when λ = 0), bounds from the URDF's velocity and
    position limits, and with an acceleration limit after a history from rest;
@@ -36,9 +36,9 @@ if str(ROOT) not in sys.path:
 import itasc_spec  # noqa: E402
 from itasc_spec.model.limits import joint_limits, joint_velocity_bounds  # noqa: E402
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity  # noqa: E402
+from reference import limits_qp as ref  # noqa: E402
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, ref_problem  # noqa: E402
 from tests.model.sns_cases import Case, Problems  # noqa: E402
-from tests.reference import limits_qp as ref  # noqa: E402
 
 DBL_MAX = 1.7976931348623157e308
 SPECS = {"cylinder_lwr": CYLINDER_SPEC, "two_task_lwr": TWO_TASK_SPEC}

@@ -35,9 +35,9 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import itasc_spec  # noqa: E402
+from itasc_spec.backends.base import Controller, make_batch  # noqa: E402
 from itasc_spec.model import Model  # noqa: E402
 from runtime.backends import BACKENDS, make_controller  # noqa: E402
-from runtime.controllers import Controller, make_batch  # noqa: E402
 from runtime.loop import joint_damping, run  # noqa: E402
 from runtime.plant import LwrPlant  # noqa: E402
 from runtime.scenario import Scenario, load_scenario, scenario_path  # noqa: E402
@@ -282,7 +282,7 @@ def pieces(case: Case) -> list[str]:
         ctrl, _ = _controller(model, backend)
         if ctrl is None:
             continue
-        ctrl.reset(q0, model.closed_chi(q0))
+        ctrl.reset(q0)
 
         def call(c: Controller = ctrl) -> None:
             c.step(q0, zeros_n, y0, zeros_m, zeros_m, zeros_m)

@@ -4,11 +4,13 @@
   closed loop in which the robot follows q_cmd), its kernel alone, and the loop's batch mean;
 - the same step through the Python loader (``itasc_spec.backends.c.load``);
 - the CasADi step Function (named call, and the buffer evaluation the runtime uses);
-- the NumPy/Pinocchio reference of docs/math.md (``tests/reference``);
+- the NumPy/Pinocchio reference of docs/math.md (``reference/``);
 
 plus the compile time spec → .so, and the controller's memory and code size.
 
     python benchmarks/step_latency.py specs/cylinder_lwr.yaml      (or: python cli.py bench SPEC)
+
+``register`` adds the ``bench`` command to the repository's ``cli.py`` (the compiler's hook).
 """
 
 from __future__ import annotations
@@ -292,7 +294,9 @@ def run(
         )
         reference = _reference(model)
         if reference is None:
-            report.notes.append("NumPy/Pinocchio reference skipped: tests/ or pinocchio missing")
+            report.notes.append(
+                "NumPy/Pinocchio reference skipped: reference/ or pinocchio missing"
+            )
         else:
             problem, step = reference
             iters = model.spec.solver.closure_iterations
@@ -328,7 +332,7 @@ def run(
             f"batch mean without per-step timers {info['batch_mean_ns']:.0f} ns; "
             f"{info['nonzero_status']} non-OK statuses in {2 * steps} C steps"
         )
-        n_ops = lib.manifest["c"]["kernel_instructions"]
+        n_ops = lib.manifest.sections["c"]["kernel_instructions"]
         flags = " ".join(config.cflags())
         machine = platform.processor() or platform.machine()
         report.notes.append(
@@ -341,8 +345,9 @@ def run(
 
 
 def _parts(folder: Path) -> int:
-    manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    return int(manifest["c"]["kernel_parts"])
+    from itasc_spec.manifest import read_manifest
+
+    return int(read_manifest(folder, "c").sections["c"]["kernel_parts"])
 
 
 def _c_loop(model: Any, folder: Path, work: Path, steps: int) -> tuple[np.ndarray, dict[str, Any]]:
@@ -367,15 +372,15 @@ def _c_loop(model: Any, folder: Path, work: Path, steps: int) -> tuple[np.ndarra
 
 
 def _reference(model: Any) -> tuple[Any, Callable[..., object]] | None:
-    """(problem, reference_step) of the NumPy/Pinocchio oracle; None without tests/ or pinocchio."""
+    """(problem, reference_step) of the NumPy/Pinocchio oracle; None without pinocchio."""
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
     try:
-        conftest = importlib.import_module("tests.conftest")
-        reference = importlib.import_module("tests.reference.numpy_controller")
+        problem_module = importlib.import_module("reference.problem")
+        reference = importlib.import_module("reference.numpy_controller")
     except ImportError:
         return None
-    problem = conftest.ref_problem(model)
+    problem = problem_module.ref_problem(model)
 
     def step(problem: Any, inputs: dict[str, np.ndarray], iters: int) -> object:
         return reference.reference_step(problem, inputs, closure_iterations=iters)
@@ -453,6 +458,19 @@ def format_report(r: Report) -> str:
         lines += format_table(r.footprint)
     lines += [f"note: {n}" for n in r.notes]
     return "\n".join(lines)
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """``bench SPEC``: this benchmark as a command of the repository's ``cli.py``."""
+    from itasc_spec.cli import spec_arguments
+    from itasc_spec.spec.overrides import mode_overrides
+
+    p = sub.add_parser(
+        "bench", help="step latency: generated C vs Python loader, CasADi, reference"
+    )
+    spec_arguments(p)
+    add_arguments(p)
+    p.set_defaults(func=lambda args: run_from_args(args, mode_overrides(args.mode)))
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,55 +1,51 @@
-"""``itasc`` command line: compile, inspect (and the runtime's commands once installed)."""
+"""``itasc`` command line: compile, check, inspect; the stages above add their own commands.
+
+The compiler's commands are built here. A higher stage registers its commands on the same
+parser through the public hook: ``main(argv, commands=(register, ...))`` (or
+:func:`build_parser`), where ``register(subparsers)`` adds subcommands. The runtime's
+``simulate`` and ``reproduce`` come so (``runtime.cli``), and the benchmarks' ``bench``
+(``benchmarks.step_latency``); the repository's ``cli.py`` registers both, the installed
+``itasc`` script the runtime's. Nothing here imports a stage above the compiler.
+"""
 
 from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib
 import signal
 import sys
 import threading
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from itasc_spec.errors import BuildFailure, Location, SpecError, raise_errors
+from itasc_spec.errors import BuildFailure, ItascError, SpecError, raise_errors
+from itasc_spec.spec.overrides import mode_overrides
 
 Command = Callable[[argparse.Namespace], int]
+Register = Callable[[argparse._SubParsersAction], None]  # type: ignore[type-arg]
 
 
-def _modes(values: Sequence[str] | None) -> dict[str, str]:
-    """``--mode h=force --mode theta=impedance:0.5`` → {"h": "force", ...}."""
-    out: dict[str, str] = {}
-    for item in values or ():
-        name, sep, mode = item.partition("=")
-        if not sep or not name or not mode:
-            raise SpecError(
-                Location("<command line>"),
-                f"--mode {item}",
-                "expected OUTPUT=MODE",
-                "e.g. h=force, cyl.theta=impedance:0.8, joint:lwr_joint_1=position",
-            )
-        out[name] = mode
-    return out
-
-
-def _load(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+def load_model(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """The model of ``args.spec`` with the overrides of ``args.mode`` (see
+    :func:`spec_arguments`)."""
     from itasc_spec import load
 
-    return load(args.spec, _modes(args.mode))
+    return load(args.spec, mode_overrides(args.mode))
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
-    from itasc_spec.backends.registry import TARGETS
+    from itasc_spec.backends.registry import backend
     from itasc_spec.backends.staging import check_out
 
     if args.out:
         check_out(args.out)  # before the work: a bad --out is refused at once
-    model = _load(args)
+    model = load_model(args)
     _run_checks(model, args.strict)
     out = Path(args.out) if args.out else Path("generated") / model.spec.name
-    files = TARGETS[args.target](model, out, args)
+    target = backend(args.target)
+    files = target.emit(model, out, target.config(args), build_library=not args.no_build)
     for f in files:
         print(f"wrote {f}")
     return 0
@@ -69,7 +65,7 @@ def _run_checks(model, strict: bool) -> None:  # type: ignore[no-untyped-def]
 def cmd_check(args: argparse.Namespace) -> int:
     from itasc_spec.diagnostics import check_model, format_report, parse_q
 
-    model = _load(args)
+    model = load_model(args)
     if args.q_csv is not None:
         from itasc_spec.diagnostics import path
 
@@ -90,7 +86,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     from itasc_spec.diagnostics.report import analysis_table
     from itasc_spec.model.analysis import analyse_rows
 
-    model = _load(args)
+    model = load_model(args)
     if args.q_csv is not None:
         from itasc_spec.diagnostics import path
 
@@ -113,28 +109,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_bench(args: argparse.Namespace) -> int:
-    try:
-        bench = importlib.import_module("benchmarks.step_latency")
-    except ImportError:
-        print(
-            "error: bench needs the repository's benchmarks/ (run from its root)", file=sys.stderr
-        )
-        return 2
-    return int(bench.run_from_args(args, _modes(args.mode)))
-
-
-def _piece_size(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got '{text}'")
-    return value
-
-
-def _spec_args(p: argparse.ArgumentParser) -> None:
+def spec_arguments(p: argparse.ArgumentParser) -> None:
+    """The spec and its ``--mode`` overrides, as every command that loads a spec takes them."""
     p.add_argument("spec", help="path to the YAML task spec")
     p.add_argument(
         "--mode",
@@ -157,72 +133,48 @@ def _q_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from itasc_spec.backends.registry import TARGETS
+def _target_arguments(p: argparse.ArgumentParser) -> None:
+    """``--target`` and the options the backends read, each once, naming its backends."""
+    from itasc_spec.backends.registry import BACKENDS, backend
 
-    parser = argparse.ArgumentParser(prog="itasc", description=__doc__)
+    backends = [b for b in (backend(name) for name in BACKENDS) if b.target]
+    p.add_argument("--target", choices=sorted(b.name for b in backends), default="casadi")
+    p.add_argument("--out", help="output folder (default generated/NAME)")
+    building = ", ".join(b.name for b in backends if b.builds)
+    p.add_argument("--no-build", action="store_true", help=f"emit sources only ({building})")
+    p.add_argument("--strict", action="store_true", help="fail on well-posedness warnings too")
+    added: list[tuple[str, ...]] = []
+    for b in backends:
+        for option in b.options:
+            if option.flags not in added:
+                added.append(option.flags)
+                users = ", ".join(x.name for x in backends if option in x.options)
+                p.add_argument(*option.flags, help=f"{users}: {option.help}", **option.kwargs)
+
+
+def build_parser(commands: Iterable[Register] = ()) -> argparse.ArgumentParser:
+    """The ``itasc`` parser: the compiler's commands, then those each of ``commands`` adds."""
+    parser = argparse.ArgumentParser(prog="itasc", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("compile", help="compile a spec into a controller")
-    _spec_args(p)
-    p.add_argument("--target", choices=sorted(TARGETS), default="casadi")
-    p.add_argument("--out", help="output folder (default generated/NAME)")
-    p.add_argument("--no-build", action="store_true", help="emit sources only (c, fmu)")
-    p.add_argument("--strict", action="store_true", help="fail on well-posedness warnings too")
-    p.add_argument(
-        "--piece-size",
-        type=_piece_size,
-        metavar="N",
-        help="c, fmu: cut the kernel into pieces of about N instructions that compile in "
-        "parallel (default 1000; 0: one function)",
-    )
-    p.add_argument(
-        "--precision",
-        choices=("double", "float"),
-        help="c: the C type of the controller's numbers (default double; float for an FPU "
-        "without double precision, e.g. a Cortex-M4F)",
-    )
-    p.add_argument(
-        "--footprint",
-        action="store_true",
-        help="c: also compile the library for the host, a Cortex-M7 and a Cortex-M4F (these "
-        "two when arm-none-eabi-gcc is installed) and record each build's text/data/bss, "
-        "worst stack path and struct sizes in manifest.json",
-    )
+    spec_arguments(p)
+    _target_arguments(p)
     p.set_defaults(func=cmd_compile)
     p = sub.add_parser(
         "check",
         help="well-posedness at nominal_q: J_f, A, C_y, unconstrained directions, eqs. 27-28",
     )
-    _spec_args(p)
+    spec_arguments(p)
     _q_args(p)
     p.add_argument("--strict", action="store_true", help="exit 2 on warnings too")
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("inspect", help="print each output's mode, compliance, stiffness, damping")
-    _spec_args(p)
+    spec_arguments(p)
     _q_args(p)
     p.set_defaults(func=cmd_inspect)
-    p = sub.add_parser(
-        "bench", help="step latency: generated C vs Python loader, CasADi, reference"
-    )
-    _spec_args(p)
-    p.add_argument("--steps", type=int, default=100_000, help="C-loop steps (default 100000)")
-    p.add_argument("--json", type=Path, help="also write the figures to this JSON file")
-    p.set_defaults(func=cmd_bench)
-    for register in _extensions():
+    for register in commands:
         register(sub)
     return parser
-
-
-def _extensions() -> list[Callable[[argparse._SubParsersAction], None]]:  # type: ignore[type-arg]
-    """Subcommands contributed by other stages (runtime, benchmarks) when they are importable."""
-    found: list[Callable[[argparse._SubParsersAction], None]] = []  # type: ignore[type-arg]
-    try:
-        from runtime.cli import register as runtime_register
-    except ImportError:
-        pass
-    else:
-        found.append(runtime_register)
-    return found
 
 
 @contextlib.contextmanager
@@ -243,9 +195,11 @@ def _terminate_raises() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def main(argv: Sequence[str] | None = None, commands: Iterable[Register] = ()) -> int:
+    """Run the command line ``argv`` with the compiler's commands and ``commands``' (the hook):
+    0 on success; 2 for bad input, as one line ``error: file:line:col: key: ...``; 1 for a
+    failed build, generator or controller, also one line."""
+    args = build_parser(commands).parse_args(argv)
     try:
         with _terminate_raises():
             return int(args.func(args))
@@ -254,7 +208,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"error: {line}", file=sys.stderr)
         return 2
     except BuildFailure as exc:  # the compiler refused generated code: our bug, not the user's
-        print(f"error: build failed: {' '.join(str(exc).splitlines())}", file=sys.stderr)
+        print(f"error: build failed: {exc.one_line()}", file=sys.stderr)
+        return 1
+    except ItascError as exc:
+        print(f"error: {exc.one_line()}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130

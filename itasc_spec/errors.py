@@ -1,4 +1,16 @@
-"""The project's error type: every problem with user input is a :class:`SpecError`."""
+"""The project's errors, under one root :class:`ItascError`.
+
+- :class:`SpecError`: a problem with user input (a spec, a scenario, a command-line value),
+  reported as ``file:line:col: key: what is wrong; valid: ...`` (the CLI exits with status 2);
+- :class:`GeneratorError`: the generator met something it cannot emit (a kernel outside the
+  embedded rules, a value that has no C literal): a bug or a limit of this code, not of the spec;
+- :class:`BuildFailure`: a backend's tool chain (the C compiler, the archiver) failed;
+- :class:`ControllerError`: a generated controller, or the folder it was loaded from, refused a
+  call or failed; :class:`ParameterError` is the refusal of a value (also a ``ValueError``).
+
+Each backend's own errors (``BuildError``, ``KernelError``, ``PartitionError``, ``FmuError``)
+derive from one of these, so ``except ItascError`` catches everything raised on purpose.
+"""
 
 from __future__ import annotations
 
@@ -22,7 +34,15 @@ class Location:
         return f"{self.file}:{self.line}:{self.col}"
 
 
-class SpecError(Exception):
+class ItascError(Exception):
+    """The root of every error this project raises on purpose."""
+
+    def one_line(self) -> str:
+        """The message on one line (every line break kind folded into a space)."""
+        return " ".join(str(self).splitlines())
+
+
+class SpecError(ItascError):
     """A problem with a spec, reported as ``file:line:col: key: what is wrong; valid: ...``."""
 
     def __init__(self, where: Location, key: str, message: str, valid: str = "") -> None:
@@ -86,5 +106,26 @@ def raise_errors(errors: Iterable[SpecError]) -> None:
         raise SpecErrors(ordered)
 
 
-class BuildFailure(RuntimeError):
+class GeneratorError(ItascError):
+    """The generator cannot emit what it was given (our limit or bug, not the user's input)."""
+
+
+class BuildFailure(ItascError):
     """A backend's tool chain (the C compiler, the archiver) failed on generated code."""
+
+
+class ControllerError(ItascError):
+    """A generated controller (or the folder it is loaded from) refused a call or failed."""
+
+
+class ArtifactError(ControllerError, ValueError):
+    """A generated folder this version cannot use: another backend's, another spec's, or built
+    by another version of the generator."""
+
+
+class ParameterError(ControllerError, ValueError):
+    """A value a controller refuses: out of its valid range, non-finite, or of the wrong size."""
+
+
+class ClosureError(ControllerError, ValueError):
+    """The loop does not close at a joint configuration (eq. 1 has no solution near the guess)."""

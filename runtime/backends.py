@@ -1,17 +1,19 @@
-"""``--backend`` name → a :class:`~runtime.controllers.Controller` for a model."""
+"""``--backend`` name → a :class:`~itasc_spec.backends.base.Controller` for a model, built once
+per spec and generator into a cache folder."""
 
 from __future__ import annotations
 
 import functools
 import hashlib
-import json
 from pathlib import Path
 
+from itasc_spec.backends.base import Controller
+from itasc_spec.backends.registry import BACKENDS, backend
+from itasc_spec.errors import ControllerError
+from itasc_spec.manifest import read_manifest
 from itasc_spec.model import Model
-from itasc_spec.provenance import require_built_from
-from runtime.controllers import CasadiController, Controller
 
-BACKENDS = ("casadi", "c", "c-float", "fmu")  # c-float: the C library built with float reals
+__all__ = ["BACKENDS", "build_dir", "generator_digest", "make_controller"]
 
 
 @functools.cache
@@ -35,40 +37,21 @@ def build_dir(model: Model, root: Path, backend: str) -> Path:
     return root / f"{model.spec.name}-{backend}-{key[:12]}"
 
 
-def _is_built(folder: Path, model: Model) -> bool:
-    manifest = folder / "manifest.json"
-    if not manifest.is_file():
+def _is_built(folder: Path, model: Model, target: str) -> bool:
+    try:
+        data = read_manifest(folder, target)
+    except ControllerError:
         return False
-    return bool(
-        json.loads(manifest.read_text(encoding="utf-8")).get("spec_sha256") == model.spec.sha256
-    )
+    return data.spec_sha256 == model.spec.sha256
 
 
-def make_controller(model: Model, backend: str, workdir: Path) -> Controller:
-    """Build the controller of ``model`` with ``backend``; generated files are cached in
-    ``workdir`` by spec hash, so repeated runs of one spec compile once. A build whose
-    manifest names another spec than ``model``'s is refused
+def make_controller(model: Model, name: str, workdir: Path) -> Controller:
+    """The controller of ``model`` built by the backend ``name``, with the spec's parameters;
+    generated files are cached in ``workdir`` by spec hash, so repeated runs compile once. A build
+    whose manifest names another spec than ``model``'s is refused
     (:class:`~itasc_spec.provenance.StaleBuild`), never run."""
-    params = model.default_parameters()
-    if backend == "casadi":
-        return CasadiController(model.step_function(), params)
-    if backend in ("c", "c-float"):
-        from itasc_spec.backends import c
-
-        precision = "float" if backend == "c-float" else "double"
-        folder = build_dir(model, workdir, backend)
-        if not _is_built(folder, model):
-            c.emit(model, folder, c.CConfig(precision=precision))
-        return c.load(folder, spec=model).controller(params)  # refuses a stale build
-    if backend == "fmu":
-        from itasc_spec.backends import fmu
-        from itasc_spec.backends.fmu.controller import FmuController
-
-        folder = build_dir(model, workdir, "fmu")
-        if not _is_built(folder, model):
-            fmu.emit(model, folder)
-        manifest = folder / "manifest.json"
-        built = json.loads(manifest.read_text(encoding="utf-8"))["spec_sha256"]
-        require_built_from(manifest, built, model)  # refuses a stale build
-        return FmuController(folder / f"{model.spec.name}.fmu", params)
-    raise NotImplementedError(f"backend '{backend}' is not available yet")
+    b = backend(name)
+    folder = build_dir(model, workdir, name)
+    if not _is_built(folder, model, b.manifest_target):
+        b.emit(model, folder)
+    return b.open(folder, model.default_parameters(), spec=model)  # refuses a stale build

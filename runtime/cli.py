@@ -1,12 +1,14 @@
-"""The runtime's subcommands of ``itasc``, registered without importing MuJoCo or matplotlib:
-the heavy modules load only when a runtime command actually runs."""
+"""The runtime's subcommands of ``itasc``, registered on the compiler's parser through its hook
+(:func:`itasc_spec.cli.main`) without importing MuJoCo or matplotlib: the heavy modules load
+only when a runtime command actually runs. :func:`main` is the ``itasc`` script."""
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
-from runtime.backends import BACKENDS
+from itasc_spec import cli
+from itasc_spec.backends.registry import BACKENDS
 from runtime.scenario import SENSING
 
 
@@ -21,16 +23,20 @@ def _lazy(name: str) -> Callable[[argparse.Namespace], int]:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("simulate", help="run a spec against the simulated LWR (one experiment)")
-    p.add_argument("spec", help="path to the YAML task spec")
+    cli.spec_arguments(p)
     p.add_argument("--experiment", type=int, required=True, help="1-6, the paper's Table I")
     p.add_argument("--backend", choices=BACKENDS, default="casadi")
     p.add_argument("--out", help="output folder (default runs/expN)")
     p.add_argument("--sensing", choices=SENSING, help="override the scenario's τ_ext sensing")
     p.add_argument("--duration", type=float, help="cut the scenario at this time [s]")
     p.add_argument("--render", action="store_true", help="also write a few rendered frames")
-    p.add_argument("--mode", action="append", metavar="OUTPUT=MODE", help="as for compile")
     p.set_defaults(func=_lazy("cmd_simulate"))
     p = sub.add_parser("reproduce", help="run all six experiments and write REPORT.md")
     p.add_argument("--out", default="runs")
     p.add_argument("--backend", choices=BACKENDS, default="casadi")
     p.set_defaults(func=_lazy("cmd_reproduce"))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``itasc``: the compiler's commands and the runtime's."""
+    return cli.main(argv, commands=(register,))

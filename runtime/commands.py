@@ -12,6 +12,7 @@ import numpy as np
 
 import itasc_spec
 from itasc_spec.errors import Location, SpecError
+from itasc_spec.spec.overrides import mode_overrides
 from runtime.backends import make_controller
 from runtime.loop import RunLog, run
 from runtime.metrics import figures
@@ -108,11 +109,11 @@ def _scenario(number: int, sensing: str | None, duration: float | None) -> Scena
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from itasc_spec.cli import _modes
-
     sc = _scenario(args.experiment, args.sensing, args.duration)
     out = Path(args.out) if args.out else Path("runs") / f"exp{args.experiment}"
-    summary = simulate(Path(args.spec), sc, args.backend, out, _modes(args.mode), args.render)
+    summary = simulate(
+        Path(args.spec), sc, args.backend, out, mode_overrides(args.mode), args.render
+    )
     for f in summary.figures:
         print(" | ".join(f.row()))
     print(f"wrote {out / 'summary.md'}")

@@ -8,9 +8,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from itasc_spec.errors import Location, SpecError
+from itasc_spec.backends.base import Batch, Controller, make_batch
+from itasc_spec.errors import ClosureError, Location, SpecError
 from itasc_spec.model import Model
-from runtime.controllers import Batch, Controller, make_batch
+from itasc_spec.model.status import Status
 from runtime.plant import LwrPlant
 from runtime.profiles import Trapezoid
 from runtime.scenario import Scenario
@@ -141,20 +142,20 @@ def run(
 
     Everything that does not depend on the robot's motion is computed for the whole run before
     the loop (set-points, pushes, weight switches); the controller's inputs and outputs of every
-    step are rows of a preallocated batch (:func:`runtime.controllers.make_batch`), which is
+    step are rows of a preallocated batch (:func:`itasc_spec.backends.base.make_batch`), which is
     also the log; the feature projection of the applied force is computed after the loop, for
     the steps with a force. Per step the loop itself only copies q, τ_ext and the tool point.
+    The controller's ``reset`` closes the loop at the start (its backend's start-up closure).
     """
     n, m = model.n, model.m
     params = model.default_parameters()
     q0 = np.array(model.spec.robot.nominal_q)
     plant.reset(q0)
-    closed_loop = getattr(controller, "closed_loop", None)  # the C backend: no CasADi needed
-    if closed_loop is not None:
-        chi0, y0 = closed_loop(q0)
-    else:
-        chi0, y0 = model.closed_chi(q0), model.default_inputs(q0)["y_d"]
-    controller.reset(q0, chi0)
+    start = controller.reset(q0)  # q_cmd = q0, the loop closed at q0 by the backend
+    if int(start["status"]) & Status.CLOSURE_NOT_CONVERGED:
+        model.closed_chi(q0)  # the spec's error: which task's warm start does not close
+        raise ClosureError(f"{model.spec.name}: the controller's loop does not close at q0")
+    y0 = np.asarray(start["y"], dtype=float).ravel()
     setpoints = Setpoints(model, scenario, y0)
     stiffness = np.asarray(params["joint_stiffness"], dtype=float)
     damping = joint_damping(plant, q0, stiffness)

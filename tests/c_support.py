@@ -15,8 +15,8 @@ import numpy as np
 
 import itasc_spec
 from itasc_spec.model import Model
+from reference import numpy_controller as ref
 from tests.conftest import CYLINDER_SPEC, ref_problem
-from tests.reference import numpy_controller as ref
 
 # gcc flags of a driver built with AddressSanitizer + UBSan (the first error aborts)
 SANITIZE_FLAGS = (

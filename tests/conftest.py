@@ -1,4 +1,4 @@
-"""Shared test glue: spec → reference problem, random controller states, robot files."""
+"""Shared test glue: random controller states, robot files; the reference problem: reference/."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pinocchio
 import pytest
 
 from itasc_spec.model import Model
-from tests.reference import numpy_controller as ref
+from reference import numpy_controller as ref
+from reference.problem import ref_problem as ref_problem  # the tests import it from here
 
 ROOT = Path(__file__).resolve().parents[1]
 TESTS = ROOT / "tests"
@@ -33,52 +33,6 @@ def panda_urdf() -> Path:
 @pytest.fixture(scope="session")
 def panda_path() -> Path:
     return panda_urdf()
-
-
-def ref_problem(model: Model) -> ref.RefProblem:
-    """The reference's description of a spec, built from the validated spec data only: each
-    task's o2 is the tool (the tip's frame and the tool offset), the tip or another link of the
-    robot, a Pinocchio frame of its own."""
-    spec = model.spec
-    pin_model = pinocchio.buildModelFromUrdf(spec.robot.urdf)
-    frame_id = pin_model.getFrameId(spec.robot.tip)
-    q_index = [pin_model.idx_qs[pin_model.getJointId(j.name)] for j in spec.robot.joints]
-    tool = spec.robot.tool
-    t_tip_tool = np.eye(4) if tool is None else ref.pose(tool.xyz, tool.rpy)
-    tasks, outputs = [], []
-    names = [j.name for j in spec.robot.joints]
-    for task in spec.tasks:
-        if not task.vkc:  # a joint-space task: joint outputs only, no loop
-            outputs += [ref.RefOutput(None, names.index(str(out.joint))) for out in task.outputs]
-            continue
-        ti = len(tasks)
-        obj = spec.object(task.o1)
-        t_w_o1 = np.eye(4) if obj is None else ref.pose(obj.pose.xyz, obj.pose.rpy)
-        link = spec.robot.tip if task.o2 == "tool" else task.o2
-        assert pin_model.existFrame(link), link
-        tasks.append(
-            ref.RefTask(
-                t_w_o1,
-                [p.type.value for p in task.vkc],
-                None if obj is None else f"compliance_{obj.name}",
-                frame_id=pin_model.getFrameId(link),
-                T_frame_o2=t_tip_tool if task.o2 == "tool" else np.eye(4),
-            )
-        )
-        for out in task.outputs:
-            if out.coord is not None:
-                outputs.append(ref.RefOutput(ti, list(task.coords).index(out.coord)))
-            else:
-                outputs.append(ref.RefOutput(None, names.index(str(out.joint))))
-    return ref.RefProblem(
-        model=pin_model,
-        frame_id=frame_id,
-        T_tip_o2=t_tip_tool,
-        T_w_base=ref.pose(spec.robot.base.xyz, spec.robot.base.rpy),
-        q_index=q_index,
-        tasks=tasks,
-        outputs=outputs,
-    )
 
 
 def random_spd(rng: np.random.Generator, scale: float) -> np.ndarray:

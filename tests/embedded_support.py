@@ -195,6 +195,8 @@ FLOAT_BOUNDS: dict[str, dict[str, float]] = {
         **dict.fromkeys(("q_cmd_next", "chi_f", "y", "J_vkc"), 1e-6),
         **dict.fromkeys(("C_y", "A"), 5e-6),
         **dict.fromkeys(("qdot_d", "ydot_d", "tau_y"), 3e-5),
+        "jf_ratio": 2e-6,  # the status checks' ratios are step outputs (issue 15)
+        "a_ratio": 2e-5,
         "closure_residual": 1e-6,
     },
     "closed_loop": {

@@ -19,8 +19,8 @@ from itasc_spec.backends import fmu as fmubackend
 from itasc_spec.backends.fmu.controller import FmuController
 from itasc_spec.diagnostics import check_model
 from itasc_spec.diagnostics.path import check_path, read_q_csv
+from reference import numpy_controller as ref
 from tests.conftest import SPECS, evaluate, random_state, ref_problem, run_cli
-from tests.reference import numpy_controller as ref
 
 EXAMPLES = SPECS / "examples"
 FILES = sorted(EXAMPLES.glob("*.yaml"))

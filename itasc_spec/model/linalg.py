@@ -3,7 +3,8 @@
 ``solve`` permutes A to block-triangular form (its structural zeros, e.g. a VKC Jacobian's),
 then substitutes block by block with closed-form inverses of the 1×1, 2×2 and 3×3 diagonal
 blocks. ``solve_spd`` is an unrolled LDLᵀ for the symmetric positive definite systems of eqs. 8
-and 19. Both return the same values as ``casadi.solve`` up to rounding.
+and 19. Both return the same values as ``casadi.solve`` up to rounding. ``hadamard_ratio``
+measures how near singular such a system is, from the same LDLᵀ.
 """
 
 from __future__ import annotations
@@ -99,3 +100,14 @@ def ldl_solve(low: list[list[ca.SX]], diag: list[ca.SX], b: ca.SX) -> ca.SX:
 def solve_spd(a: ca.SX, b: ca.SX) -> ca.SX:
     """x with a x = b for symmetric positive definite ``a``, by an unrolled LDLᵀ."""
     return ldl_solve(*ldl(a), b)
+
+
+def hadamard_ratio(gram: ca.SX) -> ca.SX:
+    """sqrt(det G / Π G_ii) of a symmetric positive semi-definite G, by its LDLᵀ: 1 for
+    orthogonal rows (or columns) of the factor G was made of, 0 (or NaN) when G is singular,
+    since each factor max(d_j, 0) / G_jj is in [0, 1]."""
+    _, diag = ldl(gram)
+    ratio = ca.SX(1)
+    for j, dj in enumerate(diag):
+        ratio = ratio * (ca.fmax(dj, 0) / gram[j, j])
+    return ca.sqrt(ratio)

@@ -14,11 +14,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from itasc_spec.model.layout import Signal
+from itasc_spec.model.signals import Role, Signal
 
-# the signal inputs: what the robot measures and the set-points, never defaulted (a forgotten
-# tau_ext or y_d must not silently read zero); the parameters default to the spec's values
-SIGNALS = ("q", "q_cmd", "tau_ext", "chi_f_guess", "y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot")
+# the signal inputs (measured, set-points, the state), never defaulted: a forgotten tau_ext or
+# y_d must not silently read zero; the parameters default to the spec's values
 
 
 def _value(signal: Signal, value: Any) -> np.ndarray:
@@ -43,7 +42,7 @@ def call(
     unknown = [k for k in given if k not in names]
     if unknown:
         raise KeyError(f"no input {unknown[0]!r}; the inputs are {', '.join(names)}")
-    missing = [k for k in SIGNALS if k in names and k not in given]
+    missing = [s.name for s in inputs if s.role is not Role.PARAMETER and s.name not in given]
     if missing:
         raise KeyError(
             f"missing inputs {', '.join(missing)}: every signal is given (zeros where nothing "

@@ -106,6 +106,15 @@ def startup_function(
 StartupStep = Callable[[np.ndarray, np.ndarray, np.ndarray, float], tuple[np.ndarray, ...]]
 
 
+def function_step(f: ca.Function) -> StartupStep:
+    """The start-up Function ``f`` (:func:`startup_function`) as a :func:`search` step on arrays."""
+
+    def step(q: np.ndarray, chi: np.ndarray, ws: np.ndarray, seed: float) -> tuple[np.ndarray, ...]:
+        return tuple(np.asarray(o, dtype=float).ravel() for o in f(q, chi, ws, seed))
+
+    return step
+
+
 def search(step: StartupStep, q: np.ndarray, ws: np.ndarray, n_tasks: int, seeds: int) -> Startup:
     """The branch search with ``step`` = the start-up Function (q, χ, χ_ws, seed) → (χ_next,
     residual, distance) as arrays. The C capsule's ``NAME_close_loop`` is this same loop."""

@@ -15,18 +15,17 @@ from itasc_spec.model.closure import close_loop
 from itasc_spec.model.compliance import feature_compliance, joint_compliance, output_compliance
 from itasc_spec.model.control import control_law, solve_joint_velocity
 from itasc_spec.model.forces import feature_forces, wrench_from_torques
-from itasc_spec.model.layout import (
-    Row,
-    Signal,
-    compliance_input,
-    compliant_objects,
-    input_signals,
-    output_signals,
-    rows_of,
-)
-from itasc_spec.model.linalg import solve
+from itasc_spec.model.layout import Row, compliance_input, compliant_objects, rows_of
+from itasc_spec.model.linalg import hadamard_ratio, solve
 from itasc_spec.model.robot import RobotKinematics, robot_kinematics
-from itasc_spec.model.startup import Startup, search, seed_count, startup_function
+from itasc_spec.model.signals import Signal, signals
+from itasc_spec.model.startup import (
+    Startup,
+    function_step,
+    search,
+    seed_count,
+    startup_function,
+)
 from itasc_spec.model.vkc_structure import VkcDefect, vkc_defects
 from itasc_spec.robots import read_urdf
 from itasc_spec.spec.schema import Spec, TaskSpec
@@ -38,8 +37,9 @@ class Model:
     def __init__(self, spec: Spec) -> None:
         self.spec = spec
         self.rows: tuple[Row, ...] = rows_of(spec)
-        self.inputs: tuple[Signal, ...] = input_signals(spec)
-        self.outputs: tuple[Signal, ...] = output_signals(spec)
+        self.inputs: tuple[Signal, ...]
+        self.outputs: tuple[Signal, ...]
+        self.inputs, self.outputs = signals(spec)
         self.n = len(spec.robot.joints)
         self.m = len(self.rows)
         self.n_tasks = len(spec.loop_tasks)  # the loops closed: χ_f has 6 entries per loop
@@ -151,6 +151,9 @@ class Model:
         qdot = solve_joint_velocity(
             a, ydot, s["joint_weights"], s["conflict_weights"], s["damping"]
         )
+        j_all = ca.densify(ca.vertcat(*jacobians))
+        a_full = ca.densify(a)
+        a_w = a_full / ca.repmat(s["joint_weights"].T, a_full.shape[0], 1)
         return {
             "qdot_d": qdot,
             "q_cmd_next": s["q_cmd"] + s["period"] * qdot,
@@ -162,6 +165,11 @@ class Model:
             "C_y": c_y,
             "J_vkc": ca.vertcat(*jacobians),
             "A": a,
+            # how near singular J_f is, per task, and the rows of A (the status checks)
+            "jf_ratio": ca.vertcat(
+                *[hadamard_ratio(ca.mtimes(j.T, j)) for j in ca.vertsplit(j_all, 6)]
+            ),
+            "a_ratio": hadamard_ratio(ca.mtimes(a_w, a_full.T)),
         }
 
     def step_function(self) -> ca.Function:
@@ -179,7 +187,8 @@ class Model:
         ``tau_y_d_dot`` (m) [m|rad, /s, N|N·m, /s]; the parameters (``w``, ``kp``, ...,
         ``period``, ``compliance_<object>``) default to :meth:`default_parameters`. Outputs:
         ``qdot_d``, ``q_cmd_next`` (n), ``chi_f`` (6T), ``closure_residual`` (T), ``y``,
-        ``ydot_d``, ``tau_y`` (m), ``C_y`` (m×m), ``J_vkc`` (6T×6), ``A`` (m×n); units in
+        ``ydot_d``, ``tau_y`` (m), ``C_y`` (m×m), ``J_vkc`` (6T×6), ``A`` (m×n), ``jf_ratio``
+        (T) and ``a_ratio`` (1), the status checks' ratios; units in
         ``model.outputs``. A wrong name or shape is a KeyError or ValueError naming it."""
         return numeric.call(
             self._step, self.inputs, self.outputs, inputs, self.default_parameters()
@@ -299,14 +308,8 @@ class Model:
         closed branch nearest the guess for every task that closes (see ``Startup.closed``); the
         located SpecError of a structurally singular VKC instead."""
         ws = self.warm_start() if guess is None else np.asarray(guess, dtype=float).ravel()
-        f = self._startup
         q = np.asarray(q, dtype=float).ravel()
-
-        def step(q: np.ndarray, chi: np.ndarray, ws: np.ndarray, seed: float) -> tuple:
-            out = f(q, chi, ws, seed)
-            return tuple(np.asarray(o, dtype=float).ravel() for o in out)
-
-        return search(step, q, ws, self.n_tasks, self.startup_seeds)
+        return search(function_step(self._startup), q, ws, self.n_tasks, self.startup_seeds)
 
     def closed_chi(self, q: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         """χ_f (6 per loop task, in file order; m for translations, rad for rotations) with

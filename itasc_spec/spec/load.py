@@ -78,7 +78,7 @@ def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -
     n = None if robot is None else len(robot.joints)
     solver = errors.attempt(_solver, top.get("solver"), n, errors)
     if not errors.found and tasks is not None:  # the outputs are all known
-        pairs = [(t.name, o.coord or f"joint:{o.joint}") for t in tasks for o in t.outputs]
+        pairs = [(t.name, o.name) for t in tasks for o in t.outputs]
         errors.attempt(check_overrides_used, overrides, pairs, path)
     errors.raise_any()
     assert name and robot and tasks is not None and control and solver

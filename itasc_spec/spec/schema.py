@@ -92,6 +92,12 @@ class Primitive:
     loc: Location
 
 
+def output_name(coord: str | None, joint: str | None) -> str:
+    """An output's own name: its coordinate, or ``joint:NAME`` (as ``--mode`` and experiments
+    name it; ``task.NAME`` when a coordinate name is not unique)."""
+    return coord if coord is not None else f"joint:{joint}"
+
+
 @dataclass(frozen=True)
 class OutputSpec:
     """One output row: a feature coordinate (``coord``) or a robot joint (``joint``)."""
@@ -106,8 +112,12 @@ class OutputSpec:
     loc: Location
 
     @property
+    def name(self) -> str:
+        return output_name(self.coord, self.joint)
+
+    @property
     def label(self) -> str:
-        return f"{self.task}.{self.coord}" if self.coord else f"{self.task}.joint:{self.joint}"
+        return f"{self.task}.{self.name}"
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,14 @@ from itasc_spec.spec.reader import (
     as_str,
     check_range,
 )
-from itasc_spec.spec.schema import OutputSpec, Primitive, PrimitiveType, RobotSpec, TaskSpec
+from itasc_spec.spec.schema import (
+    OutputSpec,
+    Primitive,
+    PrimitiveType,
+    RobotSpec,
+    TaskSpec,
+    output_name,
+)
 from itasc_spec.spec.yaml_source import Node
 
 PRIMS = ", ".join(p.value for p in PrimitiveType)
@@ -314,7 +321,7 @@ def _target(
                 f"joint '{joint}' is not a movable joint of the robot chain",
                 valid,
             )
-        label = f"joint:{joint}"
+        label = output_name(None, joint)
     if seen is not None and label in seen:
         raise SpecError(
             item.loc,

@@ -44,6 +44,7 @@ from itasc_spec.backends.c import CConfig, emit_and_build
 from itasc_spec.backends.c.build import build_executable, run_tool
 from itasc_spec.model import Model
 from itasc_spec.ranges import parameter_range
+from reference import numpy_controller as ref
 from tests.c_support import (
     SANITIZE_FLAGS,
     VALGRIND_FLAGS,
@@ -55,7 +56,6 @@ from tests.c_support import (
     valgrind,
 )
 from tests.conftest import CYLINDER_SPEC, TESTS, TWO_TASK_SPEC, ref_problem
-from tests.reference import numpy_controller as ref
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)

@@ -506,8 +506,8 @@ int cylinder_lwr_eval(cylinder_lwr_controller *c, const cylinder_lwr_num *const 
     c->res[7] = res[7];
     c->res[8] = res[8];
     c->res[9] = res[9];
-    c->res[10] = c->init_out.jf_ratio;
-    c->res[11] = &c->init_out.a_ratio;
+    c->res[10] = res[10];
+    c->res[11] = res[11];
     return cylinder_lwr_kernel(arg, c->res, c->iw, c->w);
 }
 

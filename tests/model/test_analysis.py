@@ -7,8 +7,8 @@ import numpy as np
 import itasc_spec
 from itasc_spec.model.analysis import analyse_rows
 from itasc_spec.spec.schema import Mode
+from reference import numpy_controller as ref
 from tests.conftest import CYLINDER_SPEC, evaluate, ref_problem
-from tests.reference import numpy_controller as ref
 
 
 def test_static_displacement_per_unit_force_is_the_reported_stiffness() -> None:

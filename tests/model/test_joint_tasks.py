@@ -11,8 +11,8 @@ import pytest
 
 import itasc_spec
 from itasc_spec.errors import SpecError
+from reference import numpy_controller as ref
 from tests.conftest import TWO_TASK_SPEC, evaluate, random_state, ref_problem, run_cli
-from tests.reference import numpy_controller as ref
 
 POSTURE = """  - name: posture
     description: the elbow and a wrist joint near nominal_q, the wrist softly

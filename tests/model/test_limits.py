@@ -12,8 +12,8 @@ import pytest
 
 import itasc_spec
 from itasc_spec.model.limits import JointLimits, joint_limits, joint_velocity_bounds
+from reference import limits_qp as ref
 from tests.conftest import CYLINDER_SPEC
-from tests.reference import limits_qp as ref
 
 N = 7
 

@@ -13,8 +13,8 @@ import pinocchio
 import pytest
 
 import itasc_spec
+from reference import numpy_controller as ref
 from tests.conftest import evaluate, random_state, ref_problem
-from tests.reference import numpy_controller as ref
 
 PANDA = "example-robot-data:panda_description/urdf/panda.urdf"
 UR5 = "example-robot-data:ur_description/urdf/ur5_robot.urdf"

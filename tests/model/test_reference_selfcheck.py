@@ -1,4 +1,4 @@
-"""Self-checks of the NumPy reference (tests/reference) that do not reuse its own derivations.
+"""Self-checks of the NumPy reference (reference/) that do not reuse its own derivations.
 
 Jacobians are checked against finite differences of poses, the loop closure against an analytic
 inverse of the cylinder VKC, A against finite differences of the closed loop, and the
@@ -15,10 +15,7 @@ import numpy as np
 import pinocchio
 import pytest
 
-try:
-    from tests.reference import numpy_controller as ref
-except ImportError:  # pytest's default rootdir-less import mode puts tests/ on sys.path
-    from reference import numpy_controller as ref  # type: ignore[no-redef]
+from reference import numpy_controller as ref
 
 CYLINDER = ["trans_z", "rot_z", "trans_y", "rot_x", "rot_y", "rot_z"]
 CARTESIAN = ["trans_x", "trans_y", "trans_z", "rot_z", "rot_y", "rot_x"]

@@ -1,5 +1,5 @@
 """SNS on eq. 8 (model/sns.py): today's solution bit for bit when no bound is active; otherwise
-against the LP-then-QP reference (tests/reference/limits_qp.py), and its properties: never a
+against the LP-then-QP reference (reference/limits_qp.py), and its properties: never a
 bound violated, the task scaled along ẏ* (not distorted), absurd inputs safe."""
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ import pytest
 
 import itasc_spec
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity
+from reference import limits_qp as ref
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_problem
 from tests.model.sns_cases import Case, Problems
-from tests.reference import limits_qp as ref
 
 SPECS = [CYLINDER_SPEC, TWO_TASK_SPEC]
 IDS = ["cylinder", "two_task"]

@@ -21,8 +21,8 @@ from scipy.spatial.transform import Rotation
 
 import itasc_spec
 from itasc_spec.errors import SpecError
+from reference import numpy_controller as ref
 from tests.conftest import ref_problem
-from tests.reference import numpy_controller as ref
 
 LWR_URDF = Path(itasc_spec.__file__).parent / "robots" / "lwr.urdf"
 NOMINAL_Q = [0.0, 0.42, 0.0, -1.27, 0.0, 1.45, 0.0]

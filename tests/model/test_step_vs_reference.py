@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import itasc_spec
+from reference import numpy_controller as ref
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, evaluate, random_state, ref_problem
-from tests.reference import numpy_controller as ref
 
 OUTPUTS = ("qdot_d", "q_cmd_next", "chi_f", "closure_residual", "y", "ydot_d", "tau_y", "C_y")
 

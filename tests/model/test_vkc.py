@@ -9,8 +9,8 @@ import pytest
 import itasc_spec
 from itasc_spec.model.vkc import vkc_pose_and_jacobian
 from itasc_spec.spec.schema import PrimitiveType
+from reference import numpy_controller as ref
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, ref_problem
-from tests.reference import numpy_controller as ref
 
 CYLINDER = [PrimitiveType(t) for t in ("trans_z", "rot_z", "trans_y", "rot_x", "rot_y", "rot_z")]
 

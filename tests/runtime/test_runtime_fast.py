@@ -22,13 +22,9 @@ import numpy as np
 import pytest
 
 import itasc_spec
+from itasc_spec.backends.base import Controller, GenericBatch, make_batch
+from itasc_spec.backends.casadi import CasadiController
 from itasc_spec.model import Model
-from runtime.controllers import (
-    CasadiController,
-    Controller,
-    GenericBatch,
-    make_batch,
-)
 from runtime.loop import RunLog, Setpoints, joint_damping, row_index, run
 from runtime.plant import LwrPlant
 from runtime.profiles import Push, Trapezoid
@@ -158,8 +154,8 @@ def test_fast_loop_logs_what_the_plain_loop_logs(
     model, sc = _setup(number, duration, sensing)
     plant = _plant(model)
     params = model.default_parameters()
-    slow = reference_run(model, sc, CasadiController(model.step_function(), params), plant)
-    fast = run(model, sc, CasadiController(model.step_function(), params), plant)
+    slow = reference_run(model, sc, CasadiController.of(model, params), plant)
+    fast = run(model, sc, CasadiController.of(model, params), plant)
     _assert_same_log(fast, slow)
     if number == 6:
         assert np.abs(fast.f_contact).max() > 1.0  # the contact path was exercised
@@ -171,7 +167,7 @@ def test_run_can_reuse_a_controller_after_weight_switches() -> None:
     model, sc = _setup(6, 3.2)
     assert sc.switches
     plant = _plant(model)
-    controller = CasadiController(model.step_function(), model.default_parameters())
+    controller = CasadiController.of(model)
     first = run(model, sc, controller, plant)
     second = run(model, sc, controller, plant)
     _assert_same_log(second, first)
@@ -295,8 +291,8 @@ class _Plain:
     def __init__(self, inner: Controller) -> None:
         self.inner = inner
 
-    def reset(self, q0: np.ndarray, chi_guess: np.ndarray) -> None:
-        self.inner.reset(q0, chi_guess)
+    def reset(self, q0: np.ndarray, chi_f: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        return self.inner.reset(q0, chi_f)
 
     def set_parameters(self, params: Mapping[str, np.ndarray]) -> None:
         self.inner.set_parameters(params)
@@ -347,10 +343,9 @@ def _check_batch(model: Model, make: object, steps: int = 40) -> None:
 def test_casadi_and_generic_batches_equal_step() -> None:
     model = itasc_spec.load(CYLINDER_SPEC)
     params = model.default_parameters()
-    f = model.step_function()
-    _check_batch(model, lambda: CasadiController(f, params))
-    _check_batch(model, lambda: _Plain(CasadiController(f, params)))
-    assert isinstance(make_batch(_Plain(CasadiController(f, params)), 2, 7, 6), GenericBatch)
+    _check_batch(model, lambda: CasadiController.of(model, params))
+    _check_batch(model, lambda: _Plain(CasadiController.of(model, params)))
+    assert isinstance(make_batch(_Plain(CasadiController.of(model, params)), 2, 7, 6), GenericBatch)
 
 
 @pytest.fixture(scope="module")

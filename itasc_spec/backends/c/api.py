@@ -1,10 +1,11 @@
-"""The C API of one controller, derived from the step Function and the manifest only.
+"""The C API of one controller, derived from the manifest's signal table and status rules.
 
-Which step-Function input goes where: the measured signals and setpoints are the fields of
-``NAME_inputs``; ``q_cmd`` and ``chi_f_guess`` are the controller's state; every other input is
-a run-time parameter in ``NAME_params``. All outputs go to ``NAME_outputs`` (``q_cmd_next`` as
-``q_cmd``), and so do the kernel's extra outputs ``jf_ratio`` and ``a_ratio``, the singularity
-measures the status checks compare with their tolerances.
+Which step-Function input goes where follows each signal's role: the measured signals and
+set-points are the fields of ``NAME_inputs``; the carried state (``q_cmd``, ``chi_f_guess``) is
+the controller's (``c->q_cmd``, ``c->chi_f``); the parameters are ``NAME_params``. All outputs
+go to ``NAME_outputs``, a state's under the state's name (``q_cmd_next`` as ``q_cmd``). The
+status checks of :mod:`itasc_spec.model.status` become the data the template's ``NAME_check``,
+``NAME_hold`` and ``NAME_step`` are rendered from.
 """
 
 from __future__ import annotations
@@ -18,23 +19,31 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from itasc_spec.backends.c.checks import EXTRA_OUTPUTS
-from itasc_spec.backends.c.config import HOLDS, CConfig, Status
+from itasc_spec.backends.c.config import CConfig
 from itasc_spec.backends.c.kernel import Kernel
-from itasc_spec.ranges import parameter_range
+from itasc_spec.errors import GeneratorError
+from itasc_spec.manifest import Manifest
+from itasc_spec.model.signals import Role, Signal
+from itasc_spec.model.status import (
+    GUARDED,
+    HOLDS,
+    JOINT_BOUNDS,
+    MEANINGS,
+    RESULT_BOUNDS,
+    THRESHOLDS,
+    Status,
+)
 from itasc_spec.spec.names import C_KEYWORDS
 
-INPUT_SIGNALS = ("q", "tau_ext", "y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot")
-STATE_SIGNALS = {"q_cmd": "q_cmd", "chi_f_guess": "chi_f"}  # step input → controller field
-OUTPUT_FIELDS = {"q_cmd_next": "q_cmd"}  # step output → NAME_outputs field, if renamed
-REQUIRED_IN = ("q", "q_cmd", "chi_f_guess", "joint_weights")
-REQUIRED_OUT = ("q_cmd_next", "qdot_d", "ydot_d", "chi_f", "closure_residual", "J_vkc", "A")
+# an axis of the signal table → the header's dimension macro
+DIMENSIONS = {"joint": "NQ", "output": "NY", "feature": "NCHI", "task": "NT"}
+_C_KEYWORDS = C_KEYWORDS
 
 
-def param_check(signal: str, real: str = "double") -> tuple[str, str]:
+def param_check(s: Signal, real: str = "double") -> tuple[str, str]:
     """The C condition (on ``x``, and ``p->period`` for kp) that element ``i`` of parameter
-    ``signal`` must meet, in literals of the C type ``real``, and the range in words
-    (:mod:`itasc_spec.ranges`). Every condition is false for NaN and +-Inf: the ranges are
+    ``s`` must meet, in literals of the C type ``real``, and the range in words (its signal's,
+    :mod:`itasc_spec.ranges`). Every condition is false for NaN and +-Inf: the ranges are
     finite.
 
     Rounding to float is monotonic, so a value a closed bound accepts in double is accepted
@@ -42,7 +51,9 @@ def param_check(signal: str, real: str = "double") -> tuple[str, str]:
     one float ulp where the double product is <= 1 (one kp = 1/period in twenty), so in float
     the per-period bound is the next float above hi: whatever the spec (checked in double)
     accepts, the float controller accepts too."""
-    r = parameter_range(signal)
+    r = s.range
+    if r is None:
+        raise GeneratorError(f"the manifest gives parameter {s.name} no range")
     lo, hi = c_literal(r.lo, real), c_literal(r.hi, real)
     low = f"x > {lo}" if r.lo_open else f"x >= {lo}"
     if r.symmetric_off_diagonal:
@@ -50,27 +61,7 @@ def param_check(signal: str, real: str = "double") -> tuple[str, str]:
     if r.per_period and real == "float":
         hi = c_literal(float(np.nextafter(np.float32(r.hi), np.float32(np.inf))), real)
     high = f"x * p->period <= {hi}" if r.per_period else f"x <= {hi}"
-    return f"{low} && {high}", r.text(signal)
-
-
-_DIMS: dict[str, tuple[str, ...]] = {  # signal → its array size in the header's macros
-    **dict.fromkeys(
-        ("q", "q_cmd", "tau_ext", "joint_stiffness", "joint_weights", "qdot_d", "q_cmd_next"),
-        ("NQ",),
-    ),
-    **dict.fromkeys(
-        ("y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot", "w", "kp", "conflict_weights", "y"),
-        ("NY",),
-    ),
-    **dict.fromkeys(("ydot_d", "tau_y"), ("NY",)),
-    **dict.fromkeys(("chi_f_guess", "chi_f"), ("NCHI",)),
-    "closure_residual": ("NT",),
-    "C_y": ("NY", "NY"),
-    "A": ("NY", "NQ"),
-    "J_vkc": ("NCHI", "6"),
-    "jf_ratio": ("NT",),
-}
-_C_KEYWORDS = C_KEYWORDS
+    return f"{low} && {high}", r.text(s.name)
 
 
 @dataclass(frozen=True)
@@ -101,6 +92,33 @@ class Row:
 
 
 @dataclass(frozen=True)
+class Check:
+    """One threshold of ``NAME_check``: ``out->FIELD`` OP ``NAME_TOL``, else ``NAME_BIT``."""
+
+    field: str
+    op: str
+    tolerance: str  # macro suffix, e.g. CLOSURE_TOL
+    bit: str  # macro suffix, e.g. CLOSURE_NOT_CONVERGED
+
+
+@dataclass(frozen=True)
+class Held:
+    """A guarded output: checked finite by ``NAME_check``, set to ``value`` by ``NAME_hold``."""
+
+    field: str
+    value: str  # C expression of element i: c->q_cmd[i], or 0.0
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A warning of ``NAME_step`` on a taken step: ``out->FIELD`` leaves a joint limit."""
+
+    field: str
+    limit: str  # velocity or position
+    bit: str
+
+
+@dataclass(frozen=True)
 class CApi:
     prefix: str  # spec name, prefix of every C symbol
     upper: str  # prefix of every macro
@@ -126,6 +144,13 @@ class CApi:
     status: tuple[tuple[str, int, str], ...]  # macro suffix, value, meaning
     holds: int  # the status bits that hold a step
     tolerances: dict[str, str]
+    # the status rules, as NAME_check / NAME_hold / NAME_step render them
+    check_loops: tuple[tuple[str, tuple[Check, ...]], ...]  # per array size: its checks
+    scalar_checks: tuple[Check, ...]
+    held: tuple[tuple[str, tuple[Held, ...]], ...]  # per array size: its guarded outputs
+    finite: tuple[tuple[str, str], ...]  # (field, size) of every guarded output, in order
+    result_bounds: tuple[Bound, ...]  # checked on every computed step: they hold it
+    bounds: tuple[Bound, ...]  # checked on a taken step: warnings
     real: str = "double"  # the C type of every number (NAME_num): double or float
 
     @property
@@ -149,7 +174,6 @@ class CApi:
             "inputs": fields(self.inputs),
             "params": fields(self.params),
             "outputs": fields(self.outputs),
-            "extra_outputs": list(EXTRA_OUTPUTS),
             "status": {name: value for name, value, _ in self.status},
             "holds": self.holds,
             "qdot_implausible": list(self.qdot_implausible_values),
@@ -169,19 +193,19 @@ class CApi:
         }
 
 
-def _limits(joints: list[dict[str, Any]], key: str, none: str, real: str) -> tuple[str, ...]:
-    """A joint limit of the manifest per joint as a C literal of type ``real``; ``none``
-    (±HUGE_VAL, or HUGE_VALF for float: math.h's infinity) where the manifest has null."""
+def _limits(values: list[float], none: str, real: str) -> tuple[str, ...]:
+    """A joint limit per joint as a C literal of type ``real``; ``none`` (±HUGE_VAL, or
+    HUGE_VALF for float: math.h's infinity) where there is none (±inf)."""
     if real == "float":
         none += "F"
-    return tuple(none if j[key] is None else c_literal(j[key], real) for j in joints)
+    return tuple(c_literal(v, real) if math.isfinite(v) else none for v in values)
 
 
 def c_double(x: float) -> str:
     """An exact, deterministic C literal of ``x`` (Python's shortest round-trip repr)."""
     x = float(x)
     if not math.isfinite(x):
-        raise ValueError(f"cannot write the non-finite value {x} into generated C")
+        raise GeneratorError(f"cannot write the non-finite value {x} into generated C")
     text = repr(x)
     return text if any(c in text for c in ".en") else text + ".0"
 
@@ -193,12 +217,12 @@ def as_real(x: float, real: str = "double") -> float:
 
 def c_literal(x: float, real: str = "double") -> str:
     """A C literal of ``x`` of type ``real``: as :func:`c_double`, or for float the shortest
-    literal that gives the same float, with the ``f`` suffix (ValueError if ``x`` overflows)."""
+    literal that gives the same float, with the ``f`` suffix (GeneratorError if ``x`` overflows)."""
     if real != "float":
         return c_double(x)
     value = np.float32(x)
     if not np.isfinite(value):
-        raise ValueError(f"cannot write {x} as a float: it is not finite in single precision")
+        raise GeneratorError(f"cannot write {x} as a float: it is not finite in single precision")
     text = str(value)
     return (text if any(c in text for c in ".en") else text + ".0") + "f"
 
@@ -223,60 +247,56 @@ def macro_part(text: str) -> str:
 
 def check_prefix(name: str) -> None:
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in _C_KEYWORDS:
-        raise ValueError(f"spec name {name!r} is not usable as a C identifier prefix")
+        raise GeneratorError(f"spec name {name!r} is not usable as a C identifier prefix")
 
 
-def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConfig) -> CApi:
-    """The C API of the kernel Function ``f`` (the step Function with the outputs of
-    :data:`~itasc_spec.backends.c.checks.EXTRA_OUTPUTS` appended) with manifest ``data``."""
-    prefix = data["name"]
+def _grouped(items: list[tuple[str, Any]]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    """(size, item) pairs grouped by size, in the order each size first appears."""
+    groups: dict[str, list[Any]] = {}
+    for size, item in items:
+        groups.setdefault(size, []).append(item)
+    return tuple((size, tuple(group)) for size, group in groups.items())
+
+
+def describe(f: ca.Function, data: Manifest, kernel: Kernel, config: CConfig) -> CApi:
+    """The C API of the step Function ``f`` (the kernel) with manifest ``data``."""
+    prefix = data.name
     check_prefix(prefix)
     up = prefix.upper()
     real = config.real
-    nq, ny, nt = int(data["n_joints"]), int(data["n_outputs"]), int(data["n_tasks"])
+    nq, ny, nt = data.n_joints, data.n_outputs, data.n_tasks
     nchi = 6 * nt
-    names_in, names_out = list(f.name_in()), list(f.name_out())
-    missing = [n for n in REQUIRED_IN if n not in names_in]
-    missing += [n for n in REQUIRED_OUT if n not in names_out]
-    if missing:
-        raise ValueError(f"the step Function lacks {missing}, which the C capsule needs")
-    signals = {s["name"]: s for s in data["inputs"] + data["outputs"]}
-    function_outputs = [s["name"] for s in data["outputs"]]
-    if names_out != [*function_outputs, *EXTRA_OUTPUTS]:
-        raise ValueError(
-            f"kernel outputs {names_out}, expected the step's and {list(EXTRA_OUTPUTS)}"
-        )
-    for name, (unit, desc) in EXTRA_OUTPUTS.items():
-        signals[name] = {"name": name, "unit": unit, "description": desc}
-    dim_value = {"NQ": nq, "NY": ny, "NCHI": nchi, "NT": nt}
+    for what, names, table in (
+        ("inputs", f.name_in(), data.inputs),
+        ("outputs", f.name_out(), data.outputs),
+    ):
+        if list(names) != [s.name for s in table]:
+            raise GeneratorError(
+                f"kernel {what} {list(names)}, the manifest's {[s.name for s in table]}"
+            )
+    shapes = [(f.size1_in(i), f.size2_in(i)) for i in range(f.n_in())]
+    shapes += [(f.size1_out(i), f.size2_out(i)) for i in range(f.n_out())]
+    for s, shape in zip((*data.inputs, *data.outputs), shapes, strict=True):
+        if shape != s.shape:
+            raise GeneratorError(f"step signal {s.name} has shape {shape}, the manifest {s.shape}")
 
-    def size_expr(name: str, shape: tuple[int, int]) -> str:
-        size = shape[0] * shape[1]
-        dims = _DIMS.get(name)
-        if dims is None:
-            return str(size)
-        if math.prod(dim_value[d] if d in dim_value else int(d) for d in dims) != size:
-            raise ValueError(f"step signal {name} has shape {shape}, expected {dims}")
-        return " * ".join(f"{up}_{d}" if d in dim_value else d for d in dims)
+    def size_expr(s: Signal) -> str:
+        if not any(isinstance(a, str) for a in s.axes):
+            return str(s.size)
+        return " * ".join(f"{up}_{DIMENSIONS[a]}" if isinstance(a, str) else str(a) for a in s.axes)
 
-    def field(
-        c_name: str, signal: str, shape: tuple[int, int], scalar: bool, first: int = -1
-    ) -> Field:
-        info = signals.get(signal, {})
-        desc = info.get("description", signal)
-        unit = info.get("unit", "")
-        layout = "" if shape[1] == 1 else f", {shape[0]}x{shape[1]} column-major"
-        comment = f"{desc} [{unit}]{layout}" if unit else f"{desc}{layout}"
-        check, refusal = param_check(signal, real) if first >= 0 else ("", "")
+    def field(c_name: str, s: Signal, first: int = -1) -> Field:
+        layout = "" if s.shape[1] == 1 else f", {s.shape[0]}x{s.shape[1]} column-major"
+        comment = f"{s.description} [{s.unit}]{layout}" if s.unit else f"{s.description}{layout}"
+        check, refusal = param_check(s, real) if first >= 0 else ("", "")
         if refusal:
             comment += f"; {refusal}"
-        expr = size_expr(signal, shape)
         return Field(
             c_name,
-            signal,
-            shape[0] * shape[1],
-            expr,
-            scalar,
+            s.name,
+            s.size,
+            size_expr(s),
+            s.scalar,
             ascii_text(comment),
             check,
             ascii_text(refusal),
@@ -287,84 +307,67 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
     params: list[Field] = []
     outputs: list[Field] = []
     arg: list[str] = []
-    for i, name in enumerate(names_in):
-        shape = (f.size1_in(i), f.size2_in(i))
-        if name in INPUT_SIGNALS:
-            inputs.append(field(name, name, shape, False))
-            arg.append(f"in->{name}")
-        elif name in STATE_SIGNALS:
-            arg.append(f"c->{STATE_SIGNALS[name]}")
+    for s in data.inputs:
+        if s.role.per_step:
+            inputs.append(field(s.name, s))
+            arg.append(f"in->{s.name}")
+        elif s.role is Role.STATE:
+            arg.append(f"c->{s.state}")
         else:
-            first = sum(f.size for f in params)
-            p = field(name, name, shape, shape == (1, 1), first)
+            p = field(s.name, s, sum(x.size for x in params))
             params.append(p)
-            arg.append(f"{p.ref}c->params.{name}")
+            arg.append(f"{p.ref}c->params.{s.name}")
     res: list[str] = []
-    eval_res: list[str] = []
-    for i, name in enumerate(names_out):
-        shape = (f.size1_out(i), f.size2_out(i))
-        c_name = OUTPUT_FIELDS.get(name, name)
-        scalar = name in EXTRA_OUTPUTS and name not in _DIMS and shape == (1, 1)
-        out_field = field(c_name, name, shape, scalar)
+    for s in data.outputs:
+        out_field = field(s.published, s)
         outputs.append(out_field)
-        res.append(f"{out_field.ref}out->{c_name}")
-        extra = name in EXTRA_OUTPUTS
-        eval_res.append(f"{out_field.ref}c->init_out.{c_name}" if extra else f"res[{i}]")
-    if [x.name for x in inputs] != [n for n in INPUT_SIGNALS if n in names_in]:
-        raise ValueError("unexpected order of the step inputs")
+        res.append(f"{out_field.ref}out->{out_field.name}")
 
-    shapes = {s["name"]: tuple(s["shape"]) for s in data["inputs"]}
     defaults: dict[str, tuple[str, ...]] = {}
     for p in params:
-        if p.signal not in data["defaults"]:
-            raise ValueError(f"the manifest has no default for parameter {p.signal}")
-        value = np.asarray(data["defaults"][p.signal], dtype=float).reshape(shapes[p.signal])
-        defaults[p.name] = tuple(c_literal(v, real) for v in value.ravel(order="F"))
-    warm = tuple(c_literal(v, real) for v in data["warm_start"])
-    joints = data["joints"]
+        if p.signal not in data.defaults:
+            raise GeneratorError(f"the manifest has no default for parameter {p.signal}")
+        flat = data.signal(p.signal).flatten(data.defaults[p.signal])
+        defaults[p.name] = tuple(c_literal(v, real) for v in flat)
+    warm = tuple(c_literal(v, real) for v in data.warm_start)
     if len(warm) != nchi:
-        raise ValueError(f"warm_start has {len(warm)} values, expected {nchi}")
+        raise GeneratorError(f"warm_start has {len(warm)} values, expected {nchi}")
 
     rows: list[Row] = []
     used: set[str] = set()
-    for r in data["rows"]:
-        what = r["coord"] if r["coord"] is not None else f"joint_{r['joint']}"
-        macro = f"{up}_ROW_{macro_part(r['task'])}_{macro_part(what)}"
+    for r in data.rows:
+        macro = f"{up}_ROW_{macro_part(r.task)}_{macro_part(r.name)}"
         while macro in used:
             macro += "_"
         used.add(macro)
-        label = r["coord"] if r["coord"] is not None else f"joint:{r['joint']}"
-        comment = f"{r['task']}.{label}: {r['mode']}, y in {r['y_unit']}"
-        rows.append(Row(macro, int(r["index"]), ascii_text(comment)))
+        comment = f"{r.label}: {r.mode.value}, y in {r.y_unit}"
+        rows.append(Row(macro, r.index, ascii_text(comment)))
 
-    meanings = {
-        Status.OK: "the step was taken",
-        Status.NONFINITE_INPUT: "NaN/Inf in the inputs (held)",
-        Status.CLOSURE_NOT_CONVERGED: "a loop-closure residual is above NAME_CLOSURE_TOL (held)",
-        Status.SINGULAR_JF: "a task's J_f is near-singular (Hadamard ratio < NAME_JF_RATIO_TOL)",
-        Status.SINGULAR_A: "A is near rank-deficient (Hadamard ratio < NAME_A_RATIO_TOL)",
-        Status.NONFINITE_RESULT: "the step gave NaN/Inf (held)",
-        Status.INVALID_PARAMS: "parameters refused: non-finite or out of range",
-        Status.VELOCITY_LIMIT: "a |qdot_d| above its joint's NAME_QDOT_MAX (the step is taken)",
-        Status.JOINT_LIMIT: "a q_cmd outside NAME_Q_MIN .. NAME_Q_MAX (the step is taken)",
-        Status.IMPLAUSIBLE_RESULT: "a |qdot_d| above NAME_QDOT_IMPLAUSIBLE (held)",
-        Status.NOT_INITIALISED: "NAME_init has not accepted this controller (refused)",
-    }
     status = tuple(
-        (s.name or "", int(s.value), meanings[s].replace("NAME", up))
+        (s.name or "", int(s.value), MEANINGS[s].replace("NAME", up))
         for s in Status.__members__.values()
     )
+    tol = data.tolerances
     tolerances = {
-        "CLOSURE_TOL": c_literal(config.tolerance("closure_tol"), real),
-        "JF_RATIO_TOL": c_literal(config.jf_ratio_tol, real),
-        "A_RATIO_TOL": c_literal(config.a_ratio_tol, real),
-        "STARTUP_TOL": c_literal(
-            float(data["startup"]["tol"]) if config.startup_tol is None else config.startup_tol,
-            real,
-        ),
+        f"{t.tolerance.upper()}_TOL": c_literal(getattr(tol, t.tolerance), real) for t in THRESHOLDS
     }
-    factor, no_limit = config.implausible_factor, config.implausible_qdot
-    implausible = [no_limit if j["velocity"] is None else factor * j["velocity"] for j in joints]
+    tolerances["STARTUP_TOL"] = c_literal(data.startup.tol, real)
+    implausible = [float(v) for v in data.joint_limits().implausible]
+
+    by_signal = {f.signal: f for f in outputs}
+    checks = [
+        (
+            by_signal[t.signal],
+            Check(by_signal[t.signal].name, t.op, f"{t.tolerance.upper()}_TOL", t.bit.name or ""),
+        )
+        for t in THRESHOLDS
+    ]
+    zero = c_literal(0.0, real)
+    held = []
+    for g in GUARDED:
+        f_out, s = by_signal[g], data.signal(g)
+        value = f"c->{s.state}[i]" if s.state else zero
+        held.append((f_out.size_expr, Held(f_out.name, value)))
     return CApi(
         prefix=prefix,
         upper=up,
@@ -377,21 +380,31 @@ def describe(f: ca.Function, data: dict[str, Any], kernel: Kernel, config: CConf
         outputs=tuple(outputs),
         arg=tuple(arg),
         res=tuple(res),
-        eval_res=tuple(eval_res),
+        eval_res=tuple(f"res[{i}]" for i in range(len(outputs))),
         rows=tuple(rows),
         defaults=defaults,
         warm_start=warm,
-        qdot_max=_limits(joints, "velocity", "HUGE_VAL", real),
+        qdot_max=_limits([j.velocity for j in data.joints], "HUGE_VAL", real),
         qdot_implausible=tuple(c_literal(v, real) for v in implausible),
         qdot_implausible_values=tuple(as_real(v, real) for v in implausible),
-        implausible_text=f"{config.implausible_factor:g} x the velocity limit; "
-        f"{config.implausible_qdot:g} for a joint without one",
-        q_min=_limits(joints, "lower", "-HUGE_VAL", real),
-        q_max=_limits(joints, "upper", "HUGE_VAL", real),
+        implausible_text=f"{tol.implausible_factor:g} x the velocity limit; "
+        f"{tol.implausible_qdot:g} for a joint without one",
+        q_min=_limits([j.lower for j in data.joints], "-HUGE_VAL", real),
+        q_max=_limits([j.upper for j in data.joints], "HUGE_VAL", real),
         status=status,
         holds=int(HOLDS),
         tolerances=tolerances,
         real=real,
+        check_loops=_grouped([(f.size_expr, c) for f, c in checks if not f.scalar]),
+        scalar_checks=tuple(c for f, c in checks if f.scalar),
+        held=_grouped(held),
+        finite=tuple((h.field, size) for size, h in held),
+        result_bounds=tuple(
+            Bound(by_signal[b.signal].name, b.limit, b.bit.name or "") for b in RESULT_BOUNDS
+        ),
+        bounds=tuple(
+            Bound(by_signal[b.signal].name, b.limit, b.bit.name or "") for b in JOINT_BOUNDS
+        ),
     )
 
 

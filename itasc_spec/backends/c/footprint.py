@@ -27,6 +27,7 @@ from typing import Any
 
 from itasc_spec.backends.c.build import run_tool, run_tools
 from itasc_spec.backends.c.config import CConfig, part_defines
+from itasc_spec.errors import GeneratorError
 
 STRUCTS = ("inputs", "params", "outputs", "controller")
 
@@ -94,7 +95,7 @@ class Footprint:
 
 def target(name: str) -> Target:
     if name not in TARGETS:
-        raise ValueError(f"unknown target {name!r}; targets: {', '.join(TARGETS)}")
+        raise KeyError(f"unknown target {name!r}; targets: {', '.join(TARGETS)}")
     return TARGETS[name]
 
 
@@ -190,7 +191,7 @@ def _deepest(
         if fn in memo:
             return memo[fn]
         if fn in active:
-            raise ValueError(f"recursion through {fn}")
+            raise GeneratorError(f"the generated C recurses through {fn}: no stack bound")
         active.add(fn)
         best: tuple[int, tuple[str, ...]] = (0, ())
         for callee in sorted(edges.get(fn, ())):

@@ -16,9 +16,10 @@ import casadi as ca
 
 from itasc_spec.backends.c.config import part_macro
 from itasc_spec.backends.c.partition import partition
+from itasc_spec.errors import GeneratorError
 
 
-class KernelError(RuntimeError):
+class KernelError(GeneratorError):
     """CasADi emitted something the embedded rules do not allow (or this module does not know)."""
 
 

@@ -4,7 +4,7 @@
 returns its named outputs as NumPy arrays of the Function's shapes (like
 ``{k: np.asarray(v) for k, v in f(**inputs).items()}``); missing inputs are zero, as in CasADi.
 ``CLibrary.controller()`` makes a stateful :class:`CController` (``NAME_init``, ``_set_params``,
-``_step``), which also fits the runtime's controller interface (``reset``, ``set_parameters``).
+``_step``), a :class:`~itasc_spec.backends.base.Controller` (``reset``, ``set_parameters``).
 
 For closed loops that log every step, :meth:`CController.batch` returns a :class:`StepBatch`:
 one ``NAME_inputs`` and one ``NAME_outputs`` struct per step, as NumPy structured arrays, and a
@@ -18,7 +18,6 @@ as float64 arrays of those float values; only a :class:`StepBatch`'s rows are fl
 from __future__ import annotations
 
 import ctypes
-import json
 import shutil
 import tempfile
 import threading
@@ -28,7 +27,10 @@ from typing import Any
 
 import numpy as np
 
+from itasc_spec.backends.base import ControllerBase
 from itasc_spec.backends.c.config import Status
+from itasc_spec.errors import ArtifactError, ClosureError, ParameterError
+from itasc_spec.manifest import Manifest, read_manifest
 from itasc_spec.provenance import SpecLike, require_built_from
 
 # the manifest's c.precision → the C type of NAME_num and its NumPy dtype
@@ -92,18 +94,14 @@ class CLibrary:
 
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder).resolve()
-        self.manifest: dict[str, Any] = json.loads(
-            (self.folder / "manifest.json").read_text(encoding="utf-8")
-        )
-        if self.manifest.get("target") != "c" or "c" not in self.manifest:
-            raise ValueError(f"{self.folder} does not hold a C controller (manifest target)")
-        c = self.manifest["c"]
+        self.manifest: Manifest = read_manifest(self.folder, "c")
+        c = self.manifest.sections["c"]
         self.name: str = c["prefix"]
         self.lib = _dlopen_private(self.folder / c["library"])
         p = self.name
         self.precision: str = c.get("precision", "double")
         if self.precision not in REALS:
-            raise ValueError(f"{self.folder}: unknown precision {self.precision!r} in manifest")
+            raise ArtifactError(f"{self.folder}: unknown precision {self.precision!r} in manifest")
         self.real, self.dtype = REALS[self.precision]
         real_p = ctypes.POINTER(self.real)
         self.Inputs = _struct(f"{p}_inputs", c["inputs"], False, self.real)
@@ -114,12 +112,12 @@ class CLibrary:
         self.controller_size = int(sizes[3])
         want = [ctypes.sizeof(s) for s in (self.Inputs, self.Params, self.Outputs)]
         if list(sizes)[:3] != want:
-            raise ValueError(f"struct sizes {list(sizes)[:3]} of {p} differ from {want}")
+            raise ArtifactError(f"struct sizes {list(sizes)[:3]} of {p} differ from {want}")
         sha = self._function("spec_sha256")
         sha.restype = ctypes.c_char_p
-        if sha().decode() != self.manifest["spec_sha256"]:
-            raise ValueError(f"{self.folder}: the library was built from another spec")
-        self.spec_sha256: str = self.manifest["spec_sha256"]
+        if sha().decode() != self.manifest.spec_sha256:
+            raise ArtifactError(f"{self.folder}: the library was built from another spec")
+        self.spec_sha256: str = self.manifest.spec_sha256
 
         ctrl_p, params_p = ctypes.c_void_p, ctypes.POINTER(self.Params)
         self._init = self._function("init")
@@ -148,11 +146,12 @@ class CLibrary:
 
         # the stateless call: one buffer per step-Function input/output, wired once per thread
         self.inputs: list[tuple[str, tuple[int, int]]] = [
-            (s["name"], (int(s["shape"][0]), int(s["shape"][1]))) for s in self.manifest["inputs"]
+            (s.name, s.shape) for s in self.manifest.inputs
         ]
         self.outputs: list[tuple[str, tuple[int, int]]] = [
-            (s["name"], (int(s["shape"][0]), int(s["shape"][1]))) for s in self.manifest["outputs"]
+            (s.name, s.shape) for s in self.manifest.outputs
         ]
+        self._signals = {s.name: s for s in (*self.manifest.inputs, *self.manifest.outputs)}
         self._index = {name: i for i, (name, _) in enumerate(self.inputs)}
         self._local = threading.local()
 
@@ -161,7 +160,7 @@ class CLibrary:
         try:
             return self.lib[f"{self.name}_{suffix}"]
         except AttributeError:
-            raise ValueError(
+            raise ArtifactError(
                 f"{self.folder}: the library has no {self.name}_{suffix}: it was built by "
                 "another version of itasc_spec; compile it again"
             ) from None
@@ -186,15 +185,15 @@ class CLibrary:
                 valid = ", ".join(self._index)
                 raise KeyError(f"{self.name} has no input {name!r}; inputs: {valid}")
         b = self._buffers()
-        for i, (name, shape) in enumerate(self.inputs):
+        for i, (name, _) in enumerate(self.inputs):
             buf = b.inputs[i]
             if name not in inputs:
                 buf[:] = 0.0
                 continue
-            value = np.asarray(inputs[name], dtype=float)
-            if value.size != buf.size or (value.ndim == 2 and value.shape != shape):
-                raise ValueError(f"input {name}: shape {value.shape}, expected {shape}")
-            buf[:] = value.reshape(shape).ravel(order="F") if value.ndim == 2 else value.ravel()
+            try:
+                buf[:] = self._signals[name].flatten(inputs[name])
+            except ValueError as exc:
+                raise ParameterError(f"input {exc}") from None
         self._eval(b.work, b.arg, b.res)
         return {
             name: np.array(b.outputs[i].reshape(shape, order="F"), dtype=np.float64)
@@ -230,16 +229,15 @@ class _CallBuffers:
 
 
 def _params_dict(struct: ctypes.Structure, lib: CLibrary) -> dict[str, np.ndarray]:
-    shapes = dict(lib.inputs)
-    out = {}
-    for f in lib.manifest["c"]["params"]:
-        shape = shapes[f["signal"]]
-        raw = np.array(_view(struct, f["name"], lib.real), dtype=np.float64)
-        out[f["signal"]] = raw.reshape(shape, order="F") if shape[1] > 1 else raw
-    return out
+    return {
+        f["signal"]: lib._signals[f["signal"]].shaped(
+            np.array(_view(struct, f["name"], lib.real), dtype=np.float64)
+        )
+        for f in lib.manifest.sections["c"]["params"]
+    }
 
 
-class CController:
+class CController(ControllerBase):
     """One ``NAME_controller``: parameters, state (q_cmd, chi_f) and work memory.
 
     Created initialised at the spec's ``nominal_q`` (``NAME_init``) unless ``q0`` is given to
@@ -248,20 +246,19 @@ class CController:
 
     def __init__(self, lib: CLibrary, params: Mapping[str, Any] | None = None) -> None:
         self.lib = lib
+        self.manifest = lib.manifest
         self._mem = lib._controller_memory()
         self._params = lib._defaults()
         self._in = lib.Inputs()
         self._out = lib.Outputs()
-        c = lib.manifest["c"]
+        c = lib.manifest.sections["c"]
         real = lib.real
         self._in_views = {f["name"]: _view(self._in, f["name"], real) for f in c["inputs"]}
         self._out_views = {f["signal"]: _view(self._out, f["name"], real) for f in c["outputs"]}
         self._param_fields = {f["signal"]: f for f in c["params"]}
         self._shapes = dict(lib.inputs) | dict(lib.outputs)
-        for f in c["outputs"]:  # the kernel's extra outputs (jf_ratio, a_ratio): columns
-            self._shapes.setdefault(f["signal"], (int(f["size"]), 1))
         self.status = Status.OK
-        self.init(np.asarray(lib.manifest["nominal_q"], dtype=float), params)
+        self.init(np.asarray(lib.manifest.nominal_q, dtype=float), params)
 
     # --- the C API -----------------------------------------------------------------------------
 
@@ -278,10 +275,10 @@ class CController:
         q_p = q.ctypes.data_as(ctypes.POINTER(self.lib.real))
         status = Status(self.lib._init(self._mem, ctypes.byref(candidate), q_p))
         if status & Status.INVALID_PARAMS:
-            raise ValueError(f"{self.lib.name}_init refused {self._refusal(candidate)}")
+            raise ParameterError(f"{self.lib.name}_init refused {self._refusal(candidate)}")
         if status & Status.NONFINITE_INPUT:
             bad = [f"q0[{i}] = {float(v)!r}" for i, v in enumerate(q) if not np.isfinite(v)]
-            raise ValueError(
+            raise ParameterError(
                 f"{self.lib.name}_init refused {', '.join(bad)}: q0 must be finite; "
                 "nothing was changed"
             )
@@ -300,53 +297,40 @@ class CController:
                 self.lib._refusal_index(candidate)[0] < 0
                 and candidate.period != self._params.period
             ):
-                raise ValueError(
+                raise ParameterError(
                     f"{self.lib.name}_set_params refused period = {candidate.period!r}: the "
                     f"period is fixed by init ({self._params.period!r} s); change it with "
                     "init(q0, params); nothing was changed"
                 )
-            raise ValueError(f"{self.lib.name}_set_params refused {self._refusal(candidate)}")
+            raise ParameterError(f"{self.lib.name}_set_params refused {self._refusal(candidate)}")
         self._params = candidate
         return status
 
-    def set_state(self, q_cmd: Any, chi_f: Any) -> Status:
+    def set_state(self, q_cmd: Any, chi_f: Any) -> Status:  # type: ignore[override]
+        """``NAME_set_state``; ParameterError (nothing changed) on a non-finite value."""
         q = np.ascontiguousarray(q_cmd, dtype=self.lib.dtype).ravel()
         chi = np.ascontiguousarray(chi_f, dtype=self.lib.dtype).ravel()
         self._check_size("q_cmd", q, len(self._in_views["q"]))
         self._check_size("chi_f", chi, len(self._out_views["chi_f"]))
         real_p = ctypes.POINTER(self.lib.real)
         args = (q.ctypes.data_as(real_p), chi.ctypes.data_as(real_p))
-        return Status(self.lib._set_state(self._mem, *args))
+        status = Status(self.lib._set_state(self._mem, *args))
+        if status != Status.OK:
+            raise ParameterError(f"{self.lib.name}_set_state refused the state: {status!r}")
+        return status
 
-    def step(
-        self,
-        q: Any,
-        tau_ext: Any = None,
-        y_d: Any = None,
-        y_d_dot: Any = None,
-        tau_y_d: Any = None,
-        tau_y_d_dot: Any = None,
-    ) -> dict[str, np.ndarray]:
-        """``NAME_step``: the step Function's outputs by name (vectors 1-D, matrices 2-D) and
-        ``status``; ``q_cmd_next`` is the new joint command. Inputs not given are zero."""
-        values = {
-            "q": q,
-            "tau_ext": tau_ext,
-            "y_d": y_d,
-            "y_d_dot": y_d_dot,
-            "tau_y_d": tau_y_d,
-            "tau_y_d_dot": tau_y_d_dot,
-        }
-        for name, view in self._in_views.items():
-            value = values[name]
+    def step_inputs(self, values: tuple[Any, ...]) -> dict[str, np.ndarray]:
+        """``NAME_step`` (see :meth:`step`): the step Function's outputs by name and
+        ``status``; ``q_cmd_next`` is the new joint command."""
+        for view, value in zip(self._in_views.values(), values, strict=True):
             view[:] = 0.0 if value is None else value
         status = self.lib._step(self._mem, ctypes.byref(self._in), ctypes.byref(self._out))
         self.status = Status(status)
-        out = {}
-        for name, view in self._out_views.items():
-            shape = self._shapes[name]
-            value = view.reshape(shape, order="F") if shape[1] > 1 else view
-            out[name] = np.array(value, dtype=np.float64)
+        signals = self.lib._signals
+        out = {
+            name: signals[name].shaped(view.astype(np.float64, copy=False))
+            for name, view in self._out_views.items()
+        }
         out["status"] = np.array(status)
         return out
 
@@ -355,17 +339,12 @@ class CController:
         search from the spec's warm start, as ``Model.closed_chi(q)``), and y of the stateless
         step (``NAME_eval``, this controller's parameters) there, as
         ``Model.default_inputs(q)["y_d"]`` (so a C run needs no CasADi Function at all).
-        ValueError if some task's loop does not close."""
+        ClosureError (a ValueError) if some task's loop does not close."""
         lib = self.lib
-        q = np.ascontiguousarray(np.asarray(q, dtype=lib.dtype).ravel())
-        self._check_size("q", q, len(self._in_views["q"]))
-        chi = np.zeros(len(self._out_views["chi_f"]), lib.dtype)
-        real_p = ctypes.POINTER(lib.real)
-        work = lib._buffers().work  # this thread's: closed_loop is thread-safe, as lib(...) is
-        status = lib._close_loop(work, q.ctypes.data_as(real_p), chi.ctypes.data_as(real_p))
-        if status != Status.OK:
-            raise ValueError(f"{lib.name}: the loop does not close at q (start-up search)")
-        q, chi = q.astype(np.float64), chi.astype(np.float64)
+        q = np.ascontiguousarray(np.asarray(q, dtype=float).ravel())
+        chi, closed = self.close_loop(q)
+        if not closed:
+            raise ClosureError(f"{lib.name}: the loop does not close at q (start-up search)")
         y = lib(q=q, q_cmd=q, **self.params, chi_f_guess=chi)["y"].ravel()
         return chi, y
 
@@ -374,13 +353,30 @@ class CController:
         :class:`StepBatch`); the steps run on this controller's state and parameters."""
         return StepBatch(self, steps)
 
-    # --- the runtime's controller interface ---------------------------------------------------
+    # --- the controller contract ---------------------------------------------------------------
 
-    def reset(self, q0: np.ndarray, chi_guess: np.ndarray) -> None:
-        self.set_state(q0, chi_guess)
+    def evaluate(self, **inputs: Any) -> dict[str, np.ndarray]:
+        """``NAME_eval`` (this library's stateless step, see :meth:`CLibrary.__call__`)."""
+        return self.lib(**inputs)
 
-    def set_parameters(self, params: Mapping[str, np.ndarray]) -> None:
+    def close_loop(self, q: np.ndarray) -> tuple[np.ndarray, bool]:
+        """``NAME_close_loop``: the start-up branch search at ``q``, in this thread's work
+        memory (the controller's state is not touched)."""
+        lib = self.lib
+        q = np.ascontiguousarray(q, dtype=lib.dtype).ravel()
+        self._check_size("q", q, len(self._in_views["q"]))
+        chi = np.zeros(len(self._out_views["chi_f"]), lib.dtype)
+        real_p = ctypes.POINTER(lib.real)
+        work = lib._buffers().work  # this thread's: thread-safe, as lib(...) is
+        closed = lib._close_loop(work, q.ctypes.data_as(real_p), chi.ctypes.data_as(real_p))
+        return chi.astype(np.float64), closed == Status.OK
+
+    def set_parameters(self, params: Mapping[str, Any]) -> None:
         self.set_params(params)
+
+    @property
+    def parameters(self) -> dict[str, np.ndarray]:
+        return self.params
 
     # --- state and parameters ------------------------------------------------------------------
 
@@ -413,12 +409,10 @@ class CController:
             if f is None:
                 valid = ", ".join(self._param_fields)
                 raise KeyError(f"{self.lib.name} has no parameter {name!r}; parameters: {valid}")
-            arr = np.asarray(value, dtype=float)
-            shape = self._shapes[name]
-            if arr.ndim == 2 and arr.shape != shape:
-                raise ValueError(f"{name}: shape {arr.shape}, expected {shape}")
-            flat = arr.ravel(order="F") if arr.ndim == 2 else arr.ravel()
-            self._check_size(name, flat, int(f["size"]))
+            try:
+                flat = self.lib._signals[name].flatten(value)
+            except ValueError as exc:
+                raise ParameterError(str(exc)) from None
             if f["scalar"]:
                 setattr(candidate, f["name"], float(flat[0]))
             else:
@@ -428,7 +422,7 @@ class CController:
     def _refusal(self, params: ctypes.Structure) -> str:
         """Which value of ``params`` is out of range and why, from ``NAME_params_refusal``."""
         index, why = self.lib._refusal_index(params)
-        for f in self.lib.manifest["c"]["params"]:
+        for f in self.lib.manifest.sections["c"]["params"]:
             size = int(f["size"])
             if 0 <= index < size:
                 shape = self._shapes[f["signal"]]
@@ -442,7 +436,7 @@ class CController:
     @staticmethod
     def _check_size(name: str, value: np.ndarray, size: int) -> None:
         if value.size != size:
-            raise ValueError(f"{name}: {value.size} values, expected {size}")
+            raise ParameterError(f"{name}: {value.size} values, expected {size}")
 
 
 class StepBatch:
@@ -458,7 +452,7 @@ class StepBatch:
 
     def __init__(self, controller: CController, steps: int) -> None:
         lib = controller.lib
-        c = lib.manifest["c"]
+        c = lib.manifest.sections["c"]
         self.controller = controller
         self.steps = int(steps)
         self.input_dtype = _dtype(lib.Inputs, c["inputs"], lib.dtype)

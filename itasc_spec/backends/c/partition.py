@@ -18,10 +18,12 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from itasc_spec.errors import GeneratorError
+
 _FREE = (ca.OP_INPUT, ca.OP_CONST)  # re-materialised in each piece that reads them
 
 
-class PartitionError(RuntimeError):
+class PartitionError(GeneratorError):
     """The Function holds an instruction this module cannot replay (a call, a free variable)."""
 
 

@@ -1,5 +1,6 @@
-"""CasADi backend: the serialised step Function and its manifest."""
+"""CasADi backend: the serialised step Function, its manifest, and a controller over it."""
 
-from itasc_spec.backends.casadi.emit import emit, load
+from itasc_spec.backends.casadi.controller import CasadiBatch, CasadiController
+from itasc_spec.backends.casadi.emit import BACKEND, emit, emit_and_build, load
 
-__all__ = ["emit", "load"]
+__all__ = ["BACKEND", "CasadiBatch", "CasadiController", "emit", "emit_and_build", "load"]

@@ -2,9 +2,10 @@
 
 from itasc_spec.backends.fmu.build import FmuBuild, build_binary
 from itasc_spec.backends.fmu.config import FmuConfig
-from itasc_spec.backends.fmu.emit import FmuSources, emit, emit_and_build, render
+from itasc_spec.backends.fmu.emit import BACKEND, FmuSources, emit, emit_and_build, render
 
 __all__ = [
+    "BACKEND",
     "FmuBuild",
     "FmuConfig",
     "FmuSources",

@@ -12,8 +12,8 @@ PLATFORM = "linux64"  # binaries/<platform>/ of an FMI 2.0 FMU built here
 # modelDescription variable names: FMI's "structured" convention, 1-based as in Modelica:
 # q[1] … q[NQ]; matrices by [row,column], e.g. C_y[1,2]; scalars bare (damping, period).
 INDEX_BASE = 1
-# The step Function's outputs under another name in the FMU (as in the C capsule's outputs).
-FMU_NAMES = {"q_cmd_next": "q_cmd"}
+# An output that becomes controller state is named after the state (q_cmd_next → q_cmd), as in
+# the C capsule's outputs: itasc_spec.model.signals.published_name.
 
 
 class Causality(enum.Enum):

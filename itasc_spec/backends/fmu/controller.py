@@ -1,4 +1,5 @@
-"""A generated FMU as the runtime's controller, through fmpy's ``FMU2Slave``.
+"""A generated FMU as a controller (:class:`~itasc_spec.backends.base.Controller`), through
+fmpy's ``FMU2Slave``.
 
 :class:`FmuController` instantiates the FMU once and keeps it; every ``step`` is one
 ``fmi2SetReal`` of all inputs, one ``fmi2DoStep`` of one controller period, one ``fmi2GetReal``
@@ -8,7 +9,9 @@ convenience methods allocate per call, which would cost more than the controller
 matrices 2-D) and ``status``, as the C backend's controller does.
 
 Only the modelDescription is read: which variables exist, their value references and shapes
-(from the structured names ``q[1]``, ``C_y[2,1]``).
+(from the structured names ``q[1]``, ``C_y[2,1]``); the inputs are its input variables in the
+order of their value references, an output is named as the signal table publishes it
+(``q_cmd`` is the step's ``q_cmd_next``).
 """
 
 from __future__ import annotations
@@ -26,15 +29,16 @@ from typing import Any
 
 import numpy as np
 
-from itasc_spec.backends.fmu.config import FMU_NAMES, INDEX_BASE
+from itasc_spec.backends.fmu.config import INDEX_BASE
+from itasc_spec.errors import ControllerError, ParameterError
+from itasc_spec.model.signals import flatten, output_of_published, shaped
+from itasc_spec.model.status import Status
 
-STEP_INPUTS = ("q", "tau_ext", "y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot")
-_SIGNAL = {fmu: step for step, fmu in FMU_NAMES.items()}  # FMU output name → step output name
 _NAME = re.compile(r"^([A-Za-z_]\w*)(?:\[(\d+)(?:,(\d+))?\])?$")
 _OK, _WARNING, _ERROR = 0, 1, 3
 
 
-class FmuError(RuntimeError):
+class FmuError(ControllerError):
     """An fmi2 call returned fmi2Error (or worse); the message holds the FMU's log."""
 
 
@@ -68,7 +72,9 @@ def read_blocks(model_description: Any) -> dict[str, FmuBlock]:
             continue
         m = _NAME.match(v.name)
         if m is None:
-            raise ValueError(f"variable name {v.name!r} is not structured (name[i] or name[i,j])")
+            raise ControllerError(
+                f"variable name {v.name!r} is not structured (name[i] or name[i,j])"
+            )
         base, i, j = m.group(1), m.group(2), m.group(3)
         if i is None:
             scalar.add(base)
@@ -81,14 +87,14 @@ def read_blocks(model_description: Any) -> dict[str, FmuBlock]:
         rows = 1 + max(r for r, _, _ in items)
         cols = 1 + max(c for _, c, _ in items)
         if len(items) != rows * cols:
-            raise ValueError(f"{base}: {len(items)} elements, expected {rows}x{cols}")
+            raise ControllerError(f"{base}: {len(items)} elements, expected {rows}x{cols}")
         items.sort(key=lambda e: (e[1], e[0]))  # column-major
         first = items[0][2]
         starts = [e[2].start for e in items]
         start = None if any(s is None for s in starts) else tuple(float(s) for s in starts)
         blocks[base] = FmuBlock(
             base,
-            _SIGNAL.get(base, base) if first.causality == "output" else base,
+            output_of_published(base) if first.causality == "output" else base,
             first.causality,
             first.variability,
             tuple(int(e[2].valueReference) for e in items),
@@ -114,8 +120,8 @@ def _vr_array(vrs: list[int] | tuple[int, ...]) -> ctypes.Array[ctypes.c_uint]:
 
 
 class FmuController:
-    """One instance of a generated FMU; the runtime's Controller interface (``reset``,
-    ``set_parameters``, ``step``).
+    """One instance of a generated FMU; a :class:`~itasc_spec.backends.base.Controller`
+    (``reset``, ``set_parameters``, ``step``, ``status``, ``batch``).
 
     Created initialised at the FMU's start values (the spec's ``nominal_q``) with the spec's
     parameters updated by ``params``.
@@ -141,7 +147,7 @@ class FmuController:
         self.model_description = fmpy.read_model_description(str(self.path))
         cs = self.model_description.coSimulation
         if self.model_description.fmiVersion != "2.0" or cs is None:
-            raise ValueError(f"{self.path} is not an FMI 2.0 Co-Simulation FMU")
+            raise ControllerError(f"{self.path} is not an FMI 2.0 Co-Simulation FMU")
         self.messages: deque[LogMessage] = deque(maxlen=200)
         self._tmp = tempfile.TemporaryDirectory(prefix="itasc_fmu_")
         unzipdir = fmpy.extract(str(self.path), self._tmp.name)
@@ -172,11 +178,16 @@ class FmuController:
             for v in self.model_description.modelVariables
             if v.name == "status"
         )
-        self.inputs = [self.blocks[n] for n in STEP_INPUTS]
+        self.inputs = sorted(
+            (b for b in self.blocks.values() if b.causality == "input"), key=lambda b: b.vrs[0]
+        )
         self.outputs = [b for b in self.blocks.values() if b.causality == "output"]
-        self.parameters = {b.name: b for b in self.blocks.values() if b.causality == "parameter"}
-        self.period = float(self.parameters["period"].start[0])  # type: ignore[index]
+        self.parameters_blocks = {
+            b.name: b for b in self.blocks.values() if b.causality == "parameter"
+        }
+        self.period = float(self.parameters_blocks["period"].start[0])  # type: ignore[index]
         self._params: dict[str, np.ndarray] = {}  # set by the user: applied again after reset
+        self.status = Status.OK
 
         dll = self.slave.dll
         c_p, vr_p = ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint)
@@ -210,11 +221,10 @@ class FmuController:
         self._out_vr, self._n_out = _vr_array(out_vrs), len(out_vrs)
         self._out_val = (ctypes.c_double * len(out_vrs))()
         self._out = np.ctypeslib.as_array(self._out_val)
-        self._out_slices: list[tuple[str, slice, tuple[int, int] | None]] = []
+        self._out_slices: list[tuple[str, slice, tuple[int, int]]] = []
         k = 0
         for b in self.outputs:
-            shape = b.shape if b.shape[1] > 1 else None
-            self._out_slices.append((b.signal, slice(k, k + len(b.vrs)), shape))
+            self._out_slices.append((b.signal, slice(k, k + len(b.vrs)), b.shape))
             k += len(b.vrs)
         self._status_vr = _vr_array([self.status_vr])
         self._status_val = (ctypes.c_int * 1)()
@@ -226,18 +236,19 @@ class FmuController:
         q0 = self.blocks["q"].start
         self.reset(np.asarray(q0, dtype=float), None)
 
-    # --- the runtime's controller interface ---------------------------------------------------
+    # --- the controller contract ---------------------------------------------------------------
 
-    def reset(self, q0: np.ndarray, chi_guess: np.ndarray | None) -> None:
+    def reset(self, q0: Any, chi_f: Any = None) -> dict[str, np.ndarray]:
         """``fmi2Reset`` (if initialised), the parameters set so far, and a new initialisation
         at ``q0``: the FMU sets q_cmd = q0 and closes the loop itself from the spec's warm start
-        (``NAME_init``, as the C library's ``init``), so ``chi_guess`` is not used."""
-        del chi_guess
+        (``NAME_init``, as the C library's ``init``); its state is not settable through FMI 2,
+        so ``chi_f`` is not used. The outputs at the initial state."""
+        del chi_f
         if self._initialized:
             self._call("fmi2Reset")
             self._initialized = False
         if self._params:  # one call: kp is checked against the period set with it
-            vrs = [vr for name in self._params for vr in self.parameters[name].vrs]
+            vrs = [vr for name in self._params for vr in self.parameters_blocks[name].vrs]
             self._set_vrs(vrs, np.concatenate(list(self._params.values())), "fmi2SetReal")
         self._call("fmi2SetupExperiment", 0, 0.0, self._start, 0, 0.0)
         self._call("fmi2EnterInitializationMode")
@@ -245,32 +256,38 @@ class FmuController:
         self._set(self.blocks["q"], np.asarray(q0, dtype=float).ravel())
         self._call("fmi2ExitInitializationMode")
         self._k = 0
+        return self.outputs_now()
+
+    @property
+    def parameters(self) -> dict[str, np.ndarray]:
+        """The parameters in use (their start values, updated by those set), by name."""
+        out = {}
+        for name, b in self.parameters_blocks.items():
+            out[name] = shaped(self._params.get(name, np.asarray(b.start, dtype=float)), b.shape)
+        return out
 
     def set_parameters(self, params: Mapping[str, Any]) -> None:
-        """Tunable parameters by step-Function name; refused values raise ValueError with the
-        FMU's reason and change nothing (``period`` is fixed once initialised). All or nothing:
-        the values go to the FMU in one ``fmi2SetReal``, which checks them all first."""
+        """Tunable parameters by step-Function name; refused values raise ParameterError with
+        the FMU's reason and change nothing (``period`` is fixed once initialised). All or
+        nothing: the values go to the FMU in one ``fmi2SetReal``, which checks them all first."""
         flats: dict[str, np.ndarray] = {}
         for name, value in params.items():
-            block = self.parameters.get(name)
+            block = self.parameters_blocks.get(name)
             if block is None:
-                valid = ", ".join(self.parameters)
+                valid = ", ".join(self.parameters_blocks)
                 raise KeyError(f"the FMU has no parameter {name!r}; parameters: {valid}")
-            arr = np.asarray(value, dtype=float)
-            if arr.ndim == 2 and arr.shape != block.shape:
-                raise ValueError(f"{name}: shape {arr.shape}, expected {block.shape}")
-            flat = arr.ravel(order="F") if arr.ndim == 2 else arr.ravel()
-            if flat.size != len(block.vrs):
-                raise ValueError(f"{name}: {flat.size} values, expected {len(block.vrs)}")
-            flats[name] = flat.copy()
+            try:
+                flats[name] = flatten(value, block.shape, name).copy()
+            except ValueError as exc:
+                raise ParameterError(str(exc)) from None
         if not flats:
             return
-        vrs = [vr for name in flats for vr in self.parameters[name].vrs]
+        vrs = [vr for name in flats for vr in self.parameters_blocks[name].vrs]
         values = np.concatenate(list(flats.values()))
         try:
             self._set_vrs(vrs, values, f"fmi2SetReal({', '.join(flats)})")
         except FmuError as exc:
-            raise ValueError(str(exc)) from exc
+            raise ParameterError(str(exc)) from exc
         self._params.update(flats)
         if "period" in flats:
             self.period = float(flats["period"][0])
@@ -318,11 +335,9 @@ class FmuController:
         if self._get_integer(comp, self._status_vr, 1, self._status_val) > _WARNING:
             raise FmuError(self._reason("fmi2GetInteger"))
         raw = self._out
-        out = {
-            name: raw[sl].reshape(shape, order="F").copy() if shape else raw[sl].copy()
-            for name, sl, shape in self._out_slices
-        }
+        out = {name: shaped(raw[sl], shape) for name, sl, shape in self._out_slices}
         out["status"] = np.array(self._status_val[0])
+        self.status = Status(int(self._status_val[0]))
         return out
 
     def batch(self, steps: int) -> FmuBatch:
@@ -347,7 +362,7 @@ class FmuController:
             self.slave.setFMUstate(state)
         finally:
             self.slave.freeFMUstate(state)
-        self.period = float(self.slave.getReal([self.parameters["period"].vrs[0]])[0])
+        self.period = float(self.slave.getReal([self.parameters_blocks["period"].vrs[0]])[0])
         t = self.slave.getRealStatus(2)  # fmi2LastSuccessfulTime
         self._k = round((t - self._start) / self.period)
 

@@ -8,13 +8,14 @@ does, from the modelDescription's ``SourceFiles``).
 
 from __future__ import annotations
 
+import argparse
 import functools
 import hashlib
 import io
-import json
 import re
 import uuid
 import zipfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,9 +25,11 @@ import casadi as ca
 import jinja2
 import numpy as np
 
+from itasc_spec.backends.base import Backend, Written, double_only
+from itasc_spec.backends.c import BACKEND as C_BACKEND
 from itasc_spec.backends.c import render as render_capsule
 from itasc_spec.backends.c.api import CApi, ascii_text
-from itasc_spec.backends.casadi.emit import write_manifest
+from itasc_spec.backends.c.emit import PIECE_SIZE
 from itasc_spec.backends.fmu.build import FmuBuild, build_binary
 from itasc_spec.backends.fmu.config import (
     FMI_VERSION,
@@ -37,10 +40,12 @@ from itasc_spec.backends.fmu.config import (
     LogCategory,
     Variability,
 )
+from itasc_spec.backends.fmu.controller import FmuController
 from itasc_spec.backends.fmu.variables import Variables, describe_variables
-from itasc_spec.backends.staging import staged_dir
-from itasc_spec.manifest import manifest
+from itasc_spec.errors import GeneratorError
+from itasc_spec.manifest import Manifest, read_manifest
 from itasc_spec.model import Model
+from itasc_spec.provenance import SpecLike
 
 TEMPLATES = Path(__file__).parent / "templates"
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
@@ -89,7 +94,7 @@ def _license(header: str) -> str:
     """The copyright and license notice of an FMI header, as the license asks to reproduce."""
     match = re.search(r"Copyright \(C\).*?(?=\*/)", header, re.S)
     if match is None:
-        raise ValueError("no license notice found in the FMI header")
+        raise GeneratorError("no license notice found in the FMI header")
     lines = [line.strip() for line in match.group(0).splitlines()]
     return "FMI 2.0 header files (sources/fmi2*.h)\n\n" + "\n".join(lines).strip() + "\n"
 
@@ -129,7 +134,7 @@ def _guid(capsule: dict[str, str], variables: Variables, config: FmuConfig) -> s
 
 def render(
     f: ca.Function,
-    data: dict[str, Any],
+    data: Manifest,
     input_starts: dict[str, Any] | None = None,
     config: FmuConfig | None = None,
     *,
@@ -143,20 +148,20 @@ def render(
     """
     config = config or FmuConfig()
     capsule = render_capsule(f, data, config.c, startup=startup)
-    api, name = capsule.api, data["name"]
-    starts = {"q": list(data["nominal_q"])}
+    api, name = capsule.api, data.name
+    starts = {"q": list(data.nominal_q)}
     for k, v in (input_starts or {}).items():
         starts[k] = np.asarray(v, dtype=float).ravel(order="F").tolist()
     variables = describe_variables(api, data, starts)
     capsule_files = {k: v for k, v in capsule.files.items() if k != "Makefile"}
     if len(variables.blocks) > 255:
-        raise ValueError(
+        raise GeneratorError(
             f"{len(variables.blocks)} variable blocks: the wrapper indexes 255 at most"
         )
     guid = _guid(capsule_files, variables, config)
     c_sources = [f"{name}.c", f"{name}_fmi2.c"]
     link_inputs = [LINK_LIBM]  # FMI 2.0 SourceFiles only: see LINK_LIBM_SCRIPT
-    period = float(np.asarray(data["defaults"]["period"]).ravel()[0])
+    period = float(np.asarray(data.defaults["period"]).ravel()[0])
     nonzero_starts = {
         b.member: [
             (v.index, v.start)
@@ -172,15 +177,19 @@ def render(
         "api": api,
         "vars": variables,
         "guid": guid,
-        "sha256": data["spec_sha256"],
-        "spec_file": ascii_text(Path(data["spec"]).name),
-        "description": f"iTaSC controller of the spec {Path(data['spec']).name} ("
+        "sha256": data.spec_sha256,
+        "spec_file": ascii_text(Path(data.spec).name),
+        "description": f"iTaSC controller of the spec {Path(data.spec).name} ("
         + ", ".join(
-            f"{data[k]} {what}{'s' if data[k] != 1 else ''}"
-            for k, what in (("n_joints", "joint"), ("n_outputs", "output"), ("n_tasks", "task"))
+            f"{k} {what}{'s' if k != 1 else ''}"
+            for k, what in (
+                (data.n_joints, "joint"),
+                (data.n_outputs, "output"),
+                (data.n_tasks, "task"),
+            )
         )
         + ")",
-        "generator": data["generator"],
+        "generator": data.generator,
         "casadi_version": capsule.kernel.casadi_version,
         "sources": c_sources,
         "link_inputs": link_inputs,
@@ -211,7 +220,6 @@ def render(
         "documentation/licenses/fmi2-headers.txt": _license(headers["fmi2Functions.h"]),
     }
     extra = {
-        "target": "fmu",
         "fmu": {
             "file": f"{name}.fmu",
             "fmi_version": FMI_VERSION,
@@ -250,57 +258,55 @@ def _zip(files: dict[str, bytes]) -> bytes:
     return buf.getvalue()
 
 
-def emit(
-    model: Model, out: Path, config: FmuConfig | None = None, build_library: bool = True
-) -> list[Path]:
-    """Emit ``NAME.fmu`` (with its linux64 binary unless ``build_library`` is false: a source
-    FMU) and ``manifest.json`` into ``out``, replaced atomically."""
-    written, _ = emit_and_build(model, out, config, build_library)
-    return written
+class FmuBackend(Backend):
+    name = "fmu"
+    summary = "an FMI 2.0 Co-Simulation FMU holding the C capsule (NAME.fmu), run through fmpy"
+    builds = True
+    options = (PIECE_SIZE,)  # the capsule's: the C backend's option
 
+    def config(self, args: argparse.Namespace | None = None) -> FmuConfig:
+        double_only(args, "fmu", "an FMU's reals are fmi2Real (double)")
+        return FmuConfig(c=C_BACKEND.config(args))
 
-def emit_and_build(
-    model: Model, out: Path, config: FmuConfig | None = None, build_library: bool = True
-) -> tuple[list[Path], FmuBuild | None]:
-    """As :func:`emit`, also returning the build's result (its compile time) if it built."""
-    config = config or FmuConfig()
-    data = manifest(model)
-    y_d = model.default_inputs()["y_d"]
-    sources = render(
-        model.step_function(), data, {"y_d": y_d}, config, startup=model.startup_function()
-    )
-    name = sources.name
-    out = Path(out)
-    result = None
-    with staged_dir(out) as tmp:
-        tree = tmp / ".fmu"
+    def write(
+        self, model: Model, data: Manifest, folder: Path, config: Any, build: bool
+    ) -> Written:
+        y_d = model.default_inputs()["y_d"]
+        startup = model.startup_function()
+        sources = render(model.step_function(), data, {"y_d": y_d}, config, startup=startup)
+        name = sources.name
+        tree = folder / ".fmu"
         for path, text in sources.files.items():
             target = tree / path
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_text(text, encoding="utf-8", newline="\n")
-        if build_library:
-            result = build_binary(tree, name, config, sources.parts)
+        result = build_binary(tree, name, config, sources.parts) if build else None
         content = {
             p.relative_to(tree).as_posix(): p.read_bytes() for p in tree.rglob("*") if p.is_file()
         }
-        (tmp / f"{name}.fmu").write_bytes(_zip(content))
-        extra = dict(sources.manifest_extra)
-        extra["fmu"] = {
-            **extra["fmu"],
-            "platforms": [PLATFORM] if build_library else [],
+        (folder / f"{name}.fmu").write_bytes(_zip(content))
+        sections = dict(sources.manifest_extra)
+        sections["fmu"] = {
+            **sections["fmu"],
+            "platforms": [PLATFORM] if build else [],
             "files": sorted(content),
         }
-        write_manifest(model, tmp, extra)
         for p in sorted(tree.rglob("*"), reverse=True):
             p.unlink() if p.is_file() else p.rmdir()
         tree.rmdir()
-    if result is not None:
-        result = FmuBuild(out / f"{name}.fmu", result.seconds, result.commands)
-    return [out / f"{name}.fmu", out / "manifest.json"], result
+        return Written([f"{name}.fmu"], sections, result)
+
+    def relocated(self, build_result: Any, folder: Path) -> FmuBuild:
+        r: FmuBuild = build_result
+        return FmuBuild(folder / f"{r.path.stem}.fmu", r.seconds, r.commands)
+
+    def open(
+        self, folder: Path, params: Mapping[str, Any] | None = None, spec: SpecLike | None = None
+    ) -> FmuController:
+        data = read_manifest(folder, "fmu", spec)
+        return FmuController(Path(folder) / data.sections["fmu"]["file"], params)
 
 
-def read_fmu_manifest(folder: Path) -> dict[str, Any]:
-    data: dict[str, Any] = json.loads((Path(folder) / "manifest.json").read_text("utf-8"))
-    if data.get("target") != "fmu":
-        raise ValueError(f"{folder} does not hold an FMU (manifest target {data.get('target')})")
-    return data
+BACKEND = FmuBackend()
+emit = BACKEND.emit
+emit_and_build = BACKEND.emit_and_build

@@ -14,10 +14,11 @@ import pytest
 
 import itasc_spec
 from itasc_spec.backends.c import CLibrary, Status, emit_and_build, load
-from itasc_spec.backends.c.config import HOLDS, CConfig
+from itasc_spec.backends.c.config import HOLDS
+from itasc_spec.backends.casadi import CasadiController
 from itasc_spec.model import Model
+from itasc_spec.model.status import Tolerances
 from itasc_spec.ranges import PARAMETERS, parameter_range
-from runtime.controllers import CasadiController
 from tests.conftest import CYLINDER_SPEC, random_state, ref_problem
 
 if shutil.which("gcc") is None:
@@ -44,7 +45,7 @@ def started(lib: CLibrary) -> tuple[object, np.ndarray, np.ndarray]:
 
 
 def implausible_bound(lib: CLibrary) -> np.ndarray:
-    config = CConfig()
+    config = Tolerances()  # the status rules' (every backend's)
     return np.array(
         [
             config.implausible_qdot if j["velocity"] is None else 10.0 * j["velocity"]
@@ -226,7 +227,7 @@ def test_every_binding_applies_the_same_ranges(built) -> None:  # type: ignore[n
     c = lib.controller()
     defaults = c.params
     period = float(defaults["period"][0])
-    casadi = CasadiController(model.step_function(), model.default_parameters())
+    casadi = CasadiController.of(model)
     signals = [*PARAMETERS, "compliance_cylinder"]
     assert sorted(signals) == sorted(defaults)
     checked = 0

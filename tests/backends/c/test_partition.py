@@ -12,7 +12,6 @@ import pytest
 
 import itasc_spec
 from itasc_spec.backends.c import CConfig, render
-from itasc_spec.backends.c.checks import with_checks
 from itasc_spec.backends.c.kernel import dense, generate_kernel
 from itasc_spec.backends.c.partition import Partition, PartitionError, partition
 from itasc_spec.manifest import manifest
@@ -22,7 +21,7 @@ from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_probl
 @pytest.fixture(scope="module", params=[CYLINDER_SPEC, TWO_TASK_SPEC], ids=["cylinder", "two"])
 def kernel_and_states(request: pytest.FixtureRequest) -> tuple[ca.Function, list[list[np.ndarray]]]:
     model = itasc_spec.load(request.param)
-    f = dense(with_checks(model.step_function()))
+    f = dense(model.step_function())
     problem, rng = ref_problem(model), np.random.default_rng(7)
     states = []
     for _ in range(40):
@@ -100,5 +99,5 @@ def test_generated_source_selects_units_with_the_part_macro() -> None:
         )
     assert "#define CYLINDER_LWR_NPARTS 5" in sources.files["cylinder_lwr.h"]
     assert kernel.sz_w >= kernel.n_link > 0
-    one = generate_kernel(with_checks(model.step_function()), "cylinder_lwr", 0)
+    one = generate_kernel(model.step_function(), "cylinder_lwr", 0)
     assert one.parts == 1 and "CYLINDER_LWR_PART" not in one.source

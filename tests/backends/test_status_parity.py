@@ -1,0 +1,257 @@
+"""One hostile sequence through the three backends: the same status bits and outputs at every step.
+
+The CasADi controller (the step Function driven from Python), the C library and the FMU are each
+emitted and opened through the backend contract (``backend(name).emit`` / ``.open``) and given
+the same sequence: a closed loop in which a perfect robot follows the C controller's command,
+with regular steps, set-point jumps beyond the joints' velocity limits, NaN/Inf in every per-step
+input, finite inputs so large that the step overflows or is implausible, joint jumps the closure
+cannot follow, weight changes to 0 and 1, parameters each backend must refuse, a start beyond a
+joint limit, and (for the cylinder variant with r = 0 at nominal_q) a singular J_f. At every
+step the three report the same status and, within rounding, the same outputs (NaN where one is
+NaN); every status kind occurs, so the test cannot pass vacuously; and a CasADi controller that
+does not hold its held steps is caught.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import itasc_spec
+from itasc_spec.backends.base import Controller
+from itasc_spec.backends.registry import backend
+from itasc_spec.errors import ParameterError
+from itasc_spec.model import Model
+from itasc_spec.model.status import HOLDS, Status
+from tests.c_support import axis_model
+from tests.conftest import CYLINDER_SPEC
+
+if shutil.which("gcc") is None:
+    pytest.skip("gcc is needed to build the C library and the FMU", allow_module_level=True)
+
+BACKENDS = ("casadi", "c", "fmu")
+REFERENCE = "c"  # drives the simulated robot; the others are compared with it
+TOL = {"fmu": 1e-12, "casadi": 1e-9}  # the FMU runs the same C; CasADi's VM the same algorithm
+STEP_INPUTS = ("q", "tau_ext", "y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot")
+
+
+@dataclass
+class Rig:
+    model: Model
+    controllers: dict[str, Controller]
+    counts: dict[Status, int] = field(default_factory=dict)
+    worst: dict[str, float] = field(default_factory=dict)
+    held: int = 0
+    steps: int = 0
+
+
+def open_all(model: Model, root: Path) -> dict[str, Controller]:
+    out = {}
+    for name in BACKENDS:
+        b = backend(name)
+        b.emit(model, root / name)
+        out[name] = b.open(root / name)
+    return out
+
+
+@pytest.fixture(scope="module")
+def rigs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Rig]]:
+    root = tmp_path_factory.mktemp("parity")
+    models = {"cylinder": itasc_spec.load(CYLINDER_SPEC), "axis": axis_model(root)}
+    built = {key: Rig(m, open_all(m, root / key)) for key, m in models.items()}
+    yield built
+    for rig in built.values():
+        rig.controllers["fmu"].close()  # type: ignore[attr-defined]
+
+
+def rel_diff(a: Any, b: Any) -> float:
+    """The largest difference, relative to max(1, |b|); NaN equals NaN, NaN against a number
+    is infinitely far."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape
+    same = (a == b) | (np.isnan(a) & np.isnan(b))
+    if same.all():
+        return 0.0
+    return float(np.max(np.abs(a - b)[~same] / np.maximum(1.0, np.abs(b)[~same])))
+
+
+def compare(rig: Rig, outs: dict[str, dict[str, np.ndarray]], what: str) -> None:
+    want = outs[REFERENCE]
+    status = {k: int(o["status"]) for k, o in outs.items()}
+    assert len(set(status.values())) == 1, (what, status)
+    for name, got in outs.items():
+        if name == REFERENCE:
+            continue
+        assert set(got) == set(want), (what, name)
+        for signal, value in want.items():
+            d = rel_diff(got[signal], value)
+            key = f"{name}:{signal}"
+            rig.worst[key] = max(rig.worst.get(key, 0.0), d)
+            assert d <= TOL[name], (what, name, signal, d)
+
+
+class Sequence:
+    """The hostile sequence on one rig: a simulated robot that follows the reference's command."""
+
+    def __init__(self, rig: Rig, seed: int) -> None:
+        self.rig = rig
+        self.model = rig.model
+        self.rng = np.random.default_rng(seed)
+        self.q = np.array(self.model.spec.robot.nominal_q)
+        self.y0 = np.zeros(self.model.m)
+        self.last_cmd: np.ndarray | None = None
+
+    def reset(self, q0: np.ndarray) -> None:
+        outs = {k: c.reset(q0) for k, c in self.rig.controllers.items()}
+        for name, out in outs.items():
+            for signal, value in outs[REFERENCE].items():
+                assert rel_diff(out[signal], value) <= TOL.get(name, 0.0), (name, signal)
+        self.q, self.y0 = np.array(q0, dtype=float), outs[REFERENCE]["y"].copy()
+        self.last_cmd = self.q.copy()
+
+    def inputs(self, **given: np.ndarray) -> dict[str, np.ndarray]:
+        n, m = self.model.n, self.model.m
+        base = {
+            "q": self.q,
+            "tau_ext": self.rng.uniform(-1.0, 1.0, n),
+            "y_d": self.y0 + self.rng.uniform(-0.005, 0.005, m),
+            "y_d_dot": np.zeros(m),
+            "tau_y_d": np.full(m, -1.0),
+            "tau_y_d_dot": np.zeros(m),
+        }
+        return {**base, **given}
+
+    def step(self, what: str, **given: np.ndarray) -> Status:
+        x = self.inputs(**given)
+        args = [x[k] for k in STEP_INPUTS]
+        outs = {k: c.step(*args) for k, c in self.rig.controllers.items()}
+        compare(self.rig, outs, what)
+        ref = outs[REFERENCE]
+        status = Status(int(ref["status"]))
+        rig = self.rig
+        rig.steps += 1
+        for bit in Status:
+            if bit and bit in status:
+                rig.counts[bit] = rig.counts.get(bit, 0) + 1
+        if status & HOLDS:  # held: the previous command again, zero velocities
+            rig.held += 1
+            assert self.last_cmd is not None
+            np.testing.assert_array_equal(ref["q_cmd_next"], self.last_cmd, err_msg=what)
+            assert not ref["qdot_d"].any() and not ref["ydot_d"].any(), what
+        else:
+            self.last_cmd = ref["q_cmd_next"].copy()
+            if np.all(np.abs(self.last_cmd) < 10.0):  # the robot follows a sane command
+                self.q = self.last_cmd.copy()
+        return status
+
+    def set_parameters(self, params: dict[str, Any], refused: bool) -> None:
+        for name, c in self.rig.controllers.items():
+            if refused:
+                with pytest.raises(ParameterError):
+                    c.set_parameters(params)
+            else:
+                c.set_parameters(params)
+            assert name  # every backend took the same decision
+
+
+def hostile(seq: Sequence) -> None:
+    model = seq.model
+    n, m = model.n, model.m
+    q0 = np.array(model.spec.robot.nominal_q)
+    rng = seq.rng
+    seq.reset(q0)
+    for k in range(30):
+        seq.step(f"regular {k}")
+    # NaN/Inf in every per-step input
+    for name in STEP_INPUTS:
+        size = n if name in ("q", "tau_ext") else m
+        for bad in (np.nan, np.inf, -np.inf):
+            value = seq.inputs()[name].copy()
+            value[rng.integers(size)] = bad
+            seq.step(f"{name} = {bad}", **{name: value})
+    # a set-point jump: joint velocities beyond their limits (a warning, the step is taken)
+    seq.step("set-point jump", y_d=seq.y0 + 1.0)
+    seq.reset(q0)
+    # finite but absurd: the step overflows
+    seq.step("huge tau_ext", tau_ext=np.full(n, 1e308))
+    seq.step("huge y_d", y_d=np.full(m, 1e308))
+    # a jump the closure cannot follow in its iterations: held until the robot is back
+    for k in range(3):
+        seq.step(f"joint jump {k}", q=seq.q + 1.0 * np.eye(n)[0])
+    seq.step("back")
+    # the weights at 0 and at 1, then values every backend must refuse
+    for w in (0.0, 1.0):
+        seq.set_parameters({"w": np.full(m, w)}, refused=False)
+        for k in range(10):
+            seq.step(f"w = {w}, step {k}")
+    seq.set_parameters({"w": model.default_parameters()["w"]}, refused=False)
+    refusals: list[dict[str, Any]] = [
+        {"w": np.full(m, 2.0)},
+        {"kp": np.full(m, -1.0)},
+        {"joint_weights": np.zeros(n)},
+        {"damping": np.array([np.nan])},
+    ]
+    for obj in model.spec.objects:
+        refusals.append({f"compliance_{obj.name}": np.diag([1e-4, 1e-4, -1e-9, 0, 0, 0])})
+    for params in refusals:
+        seq.set_parameters(params, refused=True)
+        seq.step(f"after refusing {sorted(params)}")  # nothing changed: still the same steps
+    # random hostile steps: values at the edges of the double range, anywhere
+    specials = (np.nan, np.inf, -np.inf, 1e300, -1e300, 5e-324, 0.0)
+    for k in range(150):
+        given = {}
+        if rng.random() < 0.3:
+            name = STEP_INPUTS[rng.integers(len(STEP_INPUTS))]
+            value = seq.inputs()[name].copy()
+            value[rng.integers(value.size)] = specials[rng.integers(len(specials))]
+            given[name] = value
+        seq.step(f"random {k}", **given)
+    # a start beyond a joint's position limit (a warning on the steps taken there)
+    lower = model.spec.robot.joints[3].lower
+    q = q0.copy()
+    q[3] = lower - 0.05
+    seq.reset(q)
+    for k in range(5):
+        seq.step(f"beyond the limit {k}")
+
+
+@pytest.mark.parametrize("key", ["cylinder", "axis"])
+def test_one_hostile_sequence_gives_the_same_status_and_outputs(
+    rigs: dict[str, Rig], key: str
+) -> None:
+    rig = rigs[key]
+    hostile(Sequence(rig, seed={"cylinder": 11, "axis": 12}[key]))
+    refusals = (Status.INVALID_PARAMS, Status.NOT_INITIALISED)  # of calls, not of steps
+    bits = {b.name: rig.counts.get(b, 0) for b in Status if b and b not in refusals}
+    wanted = [
+        "NONFINITE_INPUT",
+        "CLOSURE_NOT_CONVERGED",
+        "NONFINITE_RESULT",
+        "IMPLAUSIBLE_RESULT",
+        "VELOCITY_LIMIT",
+        "JOINT_LIMIT",
+    ]
+    if key == "axis":  # r = 0 at nominal_q: J_f singular there
+        wanted += ["SINGULAR_JF", "SINGULAR_A"]
+    assert all(bits[b] > 0 for b in wanted), bits
+    assert 0 < rig.held < rig.steps, (rig.held, rig.steps)
+    assert max(rig.worst.values()) <= max(TOL.values()), rig.worst
+
+
+def test_a_casadi_controller_that_does_not_hold_is_caught(
+    rigs: dict[str, Rig], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rig = rigs["cylinder"]
+    casadi = rig.controllers["casadi"]
+    seq = Sequence(Rig(rig.model, rig.controllers), seed=5)
+    seq.reset(np.array(rig.model.spec.robot.nominal_q))
+    monkeypatch.setattr(casadi.rules, "hold", lambda out, state: None)  # type: ignore[attr-defined]
+    seq.step("regular")  # taken: nothing to hold
+    with pytest.raises(AssertionError):
+        seq.step("huge tau_ext", tau_ext=np.full(rig.model.n, 1e308))
