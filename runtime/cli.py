@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 
 from itasc_spec import cli
 from itasc_spec.backends.registry import BACKENDS
-from runtime.scenario import SENSING
+from runtime.scenario import EXAMPLE_SCENARIOS, SENSING
 
 
 def _lazy(name: str) -> Callable[[argparse.Namespace], int]:
@@ -21,20 +21,57 @@ def _lazy(name: str) -> Callable[[argparse.Namespace], int]:
     return run
 
 
+def _quiet(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress on stderr (also when stderr is not a terminal)",
+    )
+
+
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("simulate", help="run a spec against the simulated LWR (one experiment)")
-    cli.spec_arguments(p)
-    p.add_argument("--experiment", type=int, required=True, help="1-6, the paper's Table I")
+    p = sub.add_parser(
+        "simulate",
+        help="run a scenario on a spec's controller in simulation: "
+        "log, figures, summary.md with each metric and its bound",
+    )
+    p.add_argument("spec", nargs="?", help="the task spec (default: the one the scenario names)")
+    p.add_argument(
+        "--mode",
+        action="append",
+        metavar="OUTPUT=MODE",
+        help="override an output's mode (after the scenario's modes); repeatable",
+    )
+    p.add_argument("--scenario", metavar="FILE", help="the scenario file (docs/scenarios.md)")
+    p.add_argument(
+        "--experiment", metavar="N", help="Table I's experiment N (specs/experiments/expN.yaml)"
+    )
     p.add_argument("--backend", choices=BACKENDS, default="casadi")
-    p.add_argument("--out", help="output folder (default runs/expN)")
+    p.add_argument("--out", help="output folder (default runs/NAME)")
     p.add_argument("--sensing", choices=SENSING, help="override the scenario's τ_ext sensing")
     p.add_argument("--duration", type=float, help="cut the scenario at this time [s]")
     p.add_argument("--render", action="store_true", help="also write a few rendered frames")
+    _quiet(p)
     p.set_defaults(func=_lazy("cmd_simulate"))
-    p = sub.add_parser("reproduce", help="run all six experiments and write REPORT.md")
+    p = sub.add_parser(
+        "reproduce", help="run Table I's experiments and the safety studies, write REPORT.md"
+    )
     p.add_argument("--out", default="runs")
     p.add_argument("--backend", choices=BACKENDS, default="casadi")
+    _quiet(p)
     p.set_defaults(func=_lazy("cmd_reproduce"))
+    p = sub.add_parser("examples", help="run every example scenario, write EXAMPLES.md")
+    p.add_argument(
+        "--scenarios",
+        default=str(EXAMPLE_SCENARIOS),
+        metavar="DIR",
+        help="a folder of scenario files (default specs/examples/scenarios)",
+    )
+    p.add_argument("--out", default="runs/examples")
+    p.add_argument("--backend", choices=BACKENDS, default="c")
+    p.add_argument("--duration", type=float, help="cut every scenario at this time [s]")
+    _quiet(p)
+    p.set_defaults(func=_lazy("cmd_examples"))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

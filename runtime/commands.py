@@ -1,49 +1,29 @@
-"""``simulate`` and ``reproduce``: the runtime's subcommands of ``itasc``."""
+"""``simulate``, ``reproduce`` and ``examples``: the runtime's subcommands of ``itasc``.
+
+Exit status: 0 when every bound of every run was met, 1 when one was not (everything is still
+written: the log, the figures, ``summary.md``, the report; stderr names the figures that
+failed), 2 for bad input (a located one-line error, nothing written).
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-import itasc_spec
 from itasc_spec.errors import Location, SpecError
 from itasc_spec.spec.overrides import mode_overrides
-from runtime.backends import make_controller
-from runtime.loop import RunLog, run
-from runtime.metrics import figures
-from runtime.plant import LwrPlant
+from runtime.api import BUILD_CACHE, make_plant_for, prepare, run_prepared
+from runtime.loop import RunLog
 from runtime.plots import plot_run
+from runtime.progress import Progress
 from runtime.report import RunSummary, write_report, write_summary
-from runtime.safety import all_studies, robustness_lines
-from runtime.scenario import Scenario, load_scenario, scenario_path
+from runtime.scenario import EXAMPLE_SCENARIOS, EXPERIMENTS, Scenario
+from runtime.scenario_read import load_scenario
 
-BUILD_CACHE = Path("generated") / "_build"  # backends' builds, by spec hash (relative to cwd)
-
-
-class Progress:
-    """A one-line progress bar on stderr for runs longer than a second of wall time."""
-
-    def __init__(self, label: str) -> None:
-        self.label = label
-        self.start = time.perf_counter()
-        self.shown = False
-
-    def __call__(self, k: int, total: int) -> None:
-        if time.perf_counter() - self.start < 1.0 and k < total:
-            return
-        if not sys.stderr.isatty() and k < total:
-            return
-        frac = k / max(total, 1)
-        bar = "#" * int(30 * frac)
-        sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%")
-        if k >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+__all__ = ["BUILD_CACHE", "simulate"]
 
 
 def simulate(
@@ -54,87 +34,183 @@ def simulate(
     modes: dict[str, str] | None = None,
     render: bool = False,
     quiet: bool = False,
+    label: str | None = None,
 ) -> RunSummary:
     """Run one scenario and write its log, figures and summary into ``out``."""
-    model = itasc_spec.load(spec or scenario.spec, {**scenario.modes, **(modes or {})})
-    robot = model.spec.robot
-    if robot.urdf_name != "lwr" or robot.tip != "lwr_link_ee":
-        raise SpecError(
-            robot.loc,
-            "robot",
-            "the simulated plant is the KUKA LWR 4+",
-            "urdf: lwr, tip: lwr_link_ee",
-        )
-    model.require_regular_vkc()  # before anything is written: the start-up closure would stop
-    plant = LwrPlant.for_robot(robot)
+    model, sc = prepare(spec, scenario, modes)
+    plant = make_plant_for(model, sc)  # before anything is written
+    progress = Progress(label or f"{sc.name} ({backend})", enabled=False if quiet else None)
+    progress.note(f"building the {backend} controller")
     out.mkdir(parents=True, exist_ok=True)
-    controller = make_controller(model, backend, BUILD_CACHE)
     recorder = None
     if render:
         from runtime.render import FrameRecorder
 
-        times = list(np.linspace(0.0, scenario.duration - 0.01, 4))
+        times = list(np.linspace(0.0, sc.duration - 0.01, 4))
         recorder = FrameRecorder(plant, times, out / "frames")
-    progress = None if quiet else Progress(f"exp. {scenario.number} ({backend})")
-    start = time.perf_counter()
-    log = run(model, scenario, controller, plant, progress=progress, observer=recorder)
-    wall = time.perf_counter() - start
-    if recorder is not None:
-        recorder.close()
+    try:
+        log = run_prepared(model, sc, backend, BUILD_CACHE, progress, recorder, plant)
+    finally:
+        progress.close()
+        if recorder is not None:
+            recorder.close()
     save_log(log, out / "log.npz")
-    images = plot_run(log, model, scenario, out)
+    images = plot_run(log, model, sc, out)
     if recorder is not None:
         images += recorder.paths
-    summary = RunSummary(scenario, backend, figures(log, model, scenario), out, wall, images)
+    summary = RunSummary(sc, backend, log.figures, out, log.wall_time, images)
     write_summary(summary, model)
     return summary
 
 
 def save_log(log: RunLog, path: Path) -> None:
-    np.savez_compressed(path, allow_pickle=False, **log.arrays())
+    log.save(path)
 
 
-def _scenario(number: int, sensing: str | None, duration: float | None) -> Scenario:
-    path = scenario_path(number)
+def experiment_path(text: str) -> Path:
+    """``--experiment N`` (Table I's, ``specs/experiments/expN.yaml``) or a scenario file."""
+    if text.isdigit():
+        path = EXPERIMENTS / f"exp{text}.yaml"
+        if not path.is_file():
+            numbers = sorted(p.stem[3:] for p in EXPERIMENTS.glob("exp*.yaml"))
+            raise SpecError(
+                Location("<command line>"),
+                "--experiment",
+                f"no experiment {text}",
+                ", ".join(numbers) + ", or a scenario file",
+            )
+        return path
+    return Path(text)
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    given = [a for a in (args.scenario, args.experiment) if a is not None]
+    if len(given) != 1:
+        raise SpecError(
+            Location("<command line>"),
+            "--scenario",
+            "give one scenario: --scenario FILE (or --experiment N)",
+            "a scenario file, e.g. specs/examples/scenarios/panda_press.yaml",
+        )
+    path = Path(args.scenario) if args.scenario is not None else experiment_path(args.experiment)
     if not path.is_file():
         raise SpecError(
-            Location("<command line>"), "--experiment", f"no experiment {number}", "1 to 6"
+            Location("<command line>"), "--scenario", f"no such file {path}", "a scenario file"
         )
     sc = load_scenario(path)
-    if sensing is not None:
-        sc = replace(sc, sensing=sensing)
-    if duration is not None:
-        sc = sc.shortened(duration)
+    if args.sensing is not None:
+        sc = sc.with_sensing(args.sensing)
+    if args.duration is not None:
+        if not args.duration > 0.0:
+            raise SpecError(
+                Location("<command line>"),
+                "--duration",
+                f"{args.duration:g} s",
+                "a positive number of seconds",
+            )
+        sc = sc.shortened(args.duration)
     return sc
 
 
+def _verdict(summary: RunSummary) -> str:
+    if summary.passed:
+        return "every bound met"
+    return "BOUND NOT MET: " + "; ".join(
+        f"{f.name} ({f.row()[1]}, {f.bound})" for f in summary.failed
+    )
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
-    sc = _scenario(args.experiment, args.sensing, args.duration)
-    out = Path(args.out) if args.out else Path("runs") / f"exp{args.experiment}"
+    sc = _scenario(args)
+    default = f"exp{sc.number}" if sc.number is not None and args.scenario is None else sc.name
+    out = Path(args.out) if args.out else Path("runs") / default
+    spec = None if args.spec is None else Path(args.spec)
     summary = simulate(
-        Path(args.spec), sc, args.backend, out, mode_overrides(args.mode), args.render
+        spec, sc, args.backend, out, mode_overrides(args.mode), args.render, args.quiet
     )
     for f in summary.figures:
         print(" | ".join(f.row()))
-    print(f"wrote {out / 'summary.md'}")
+    print(f"wrote {out / 'summary.md'}: {_verdict(summary)}")
+    if not summary.passed:
+        print(f"{sc.source}: {_verdict(summary)}", file=sys.stderr)
+        return 1
     return 0
 
 
+def experiments() -> list[Scenario]:
+    """The scenarios of ``specs/experiments/`` that are rows of Table I, in its order."""
+    found = [load_scenario(p) for p in sorted(EXPERIMENTS.glob("*.yaml"))]
+    rows = [sc for sc in found if sc.table_i is not None]
+    return sorted(rows, key=lambda sc: (sc.number or 0, sc.name))
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    from runtime.safety import all_studies, robustness_lines
+
     out = Path(args.out)
+    plan = [(sc, sc.name) for sc in experiments()]
+    plan += [(sc.with_sensing(v), f"{sc.name}_{v}") for sc, _ in list(plan) for v in sc.variants]
     runs = []
-    plan = [(n, None) for n in range(1, 7)] + [(5, "true")]
-    for number, sensing in plan:
-        sc = _scenario(number, sensing, None)
-        folder = out / (f"exp{number}" if sensing is None else f"exp{number}_{sensing}")
-        summary = simulate(None, sc, args.backend, folder)
+    for k, (sc, folder_name) in enumerate(plan, start=1):
+        label = f"[{k}/{len(plan)}] {folder_name} ({args.backend})"
+        summary = simulate(None, sc, args.backend, out / folder_name, quiet=args.quiet, label=label)
         runs.append(summary)
         verdict = "ok" if summary.passed else "BOUND NOT MET"
-        print(f"exp. {number} ({sc.sensing}): {verdict} — {folder / 'summary.md'}")
-    studies = all_studies(args.backend, BUILD_CACHE)
+        print(f"exp. {sc.number} ({sc.sensing}): {verdict} — {out / folder_name / 'summary.md'}")
+    studies = all_studies(args.backend, BUILD_CACHE, quiet=args.quiet)
     for st in studies:
         verdict = "ok" if all(f.passed is not False for f in st.figures) else "BOUND NOT MET"
         print(f"safety: {st.title}: {verdict}")
     report = write_report(runs, out, robustness_lines(studies))
     print(f"wrote {report}")
+    failed = [r for r in runs if not r.passed]
+    failed_studies = [s for s in studies if any(f.passed is False for f in s.figures)]
+    if failed or failed_studies:
+        names = [f"{r.scenario.name} ({r.scenario.sensing})" for r in failed]
+        names += [s.title for s in failed_studies]
+        print(f"{report}: bounds not met in {', '.join(names)}", file=sys.stderr)
+        return 1
     return 0
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    """Every scenario of ``specs/examples/scenarios/`` on its spec: a folder each, and
+    ``EXAMPLES.md`` with each one's verdict."""
+    out = Path(args.out)
+    scenarios = [load_scenario(p) for p in sorted(Path(args.scenarios).glob("*.yaml"))]
+    if not scenarios:
+        raise SpecError(
+            Location(str(args.scenarios)),
+            "--scenarios",
+            "no scenario files",
+            "a folder of scenario YAML files",
+        )
+    if args.duration is not None:
+        scenarios = [sc.shortened(args.duration) for sc in scenarios]
+    lines = [
+        "# Example scenarios",
+        "",
+        "| scenario | spec | title | verdict |",
+        "|---|---|---|---|",
+    ]
+    failed = []
+    for k, sc in enumerate(scenarios, start=1):
+        label = f"[{k}/{len(scenarios)}] {sc.name} ({args.backend})"
+        summary = simulate(None, sc, args.backend, out / sc.name, quiet=args.quiet, label=label)
+        verdict = "every bound met" if summary.passed else "**bound not met**"
+        lines.append(
+            f"| [{sc.name}]({sc.name}/summary.md) | `{sc.spec.name}` | {sc.title} | {verdict} |"
+        )
+        print(f"{sc.name}: {_verdict(summary)} — {out / sc.name / 'summary.md'}")
+        if not summary.passed:
+            failed.append(sc.name)
+    index = out / "EXAMPLES.md"
+    index.write_text("\n".join([*lines, ""]), encoding="utf-8")
+    print(f"wrote {index}")
+    if failed:
+        print(f"{index}: bounds not met in {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+DEFAULT_EXAMPLES = EXAMPLE_SCENARIOS

@@ -3,25 +3,34 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from itasc_spec.backends.base import Batch, Controller, make_batch
-from itasc_spec.errors import ClosureError, Location, SpecError
+from itasc_spec.errors import ClosureError, Location
 from itasc_spec.model import Model
 from itasc_spec.model.status import Status
+from runtime.faults import FaultInjector
 from runtime.plant import LwrPlant
-from runtime.profiles import Trapezoid
-from runtime.scenario import Scenario
+from runtime.profiles import Series, Step, Trapezoid
+from runtime.scenario import Profile, Ref, Scenario, output_index
+
+if TYPE_CHECKING:
+    from runtime.metrics import Figure
 
 JOINT_DAMPING_RATIO = 0.7  # ζ of the LWR-like joint impedance: D = 2 ζ sqrt(K_q M_ii)
 
 
 @dataclass
 class RunLog:
-    """Everything a run records, one row per control period."""
+    """Everything a run records, one row per control period: the controller's inputs and
+    outputs (``q`` is what it was given, ``q_true`` the plant's joints: they differ under a
+    measurement fault), the tool, the forces at it. ``log["y"]`` is ``log.y``;
+    :meth:`output` one output's column by its label; :meth:`arrays` every array by name."""
 
     t: np.ndarray
     q: np.ndarray
@@ -35,29 +44,73 @@ class RunLog:
     status: np.ndarray
     closure_residual: np.ndarray
     tool: np.ndarray  # tool point, world [m]
-    f_applied: np.ndarray  # push + hand force at the tool, world [N]
-    f_feature: np.ndarray  # that force as feature forces J_vkcᵀ w on the robot (task 0)
+    f_applied: np.ndarray  # push + hand + pad force at the tool, world [N]
+    f_feature: np.ndarray  # that force as generalised forces J_vkcᵀ w on the robot, per output
     f_contact: np.ndarray  # contact force on the arm, world [N]
     C_y: np.ndarray
     row_names: tuple[str, ...]
+    chi_f: np.ndarray | None = None
+    q_true: np.ndarray | None = None
+    f_contact_feature: np.ndarray | None = None  # the contact force as f_feature, at the tool
+    labels: tuple[str, ...] = ()  # task.name of each output: the signal table's labels
+    # filled by runtime.simulate: the scenario's figures, and what the run was
+    figures: list[Figure] = field(default_factory=list)
+    model: Model | None = None
+    scenario: Scenario | None = None
+    backend: str = ""
+    wall_time: float = 0.0  # [s]
 
     def arrays(self) -> dict[str, np.ndarray]:
         out = {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
         out["row_names"] = np.array(self.row_names)
+        if self.labels:
+            out["labels"] = np.array(self.labels)
         return out
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.arrays()[name]
+
+    def output(self, name: str, signal: str = "y") -> np.ndarray:
+        """One output's column of ``signal`` (y, y_d, tau_y, tau_y_d, w, ...), by its label
+        (``cyl.h``) or unique short name (``h``)."""
+        names = list(self.labels or self.row_names)
+        short = list(self.row_names)
+        if name in names:
+            i = names.index(name)
+        elif short.count(name) == 1:
+            i = short.index(name)
+        else:
+            raise KeyError(f"no output {name!r}; the outputs are {', '.join(names)}")
+        return np.asarray(getattr(self, signal))[:, i]
+
+    @property
+    def passed(self) -> bool:
+        """Every figure with a bound met it."""
+        return all(f.passed is not False for f in self.figures)
+
+    def plot(self, folder: str | Path) -> list[Path]:
+        """The run's figures as PNGs in ``folder`` (outputs, forces, tool path)."""
+        from runtime.plots import plot_run
+
+        assert self.model is not None and self.scenario is not None, "a log of runtime.simulate"
+        return plot_run(self, self.model, self.scenario, Path(folder))
+
+    def save(self, path: str | Path) -> Path:
+        """Every array into one ``.npz`` (``numpy.load`` reads it back by name)."""
+        np.savez_compressed(Path(path), allow_pickle=False, **self.arrays())
+        return Path(path)
+
+    @property
+    def f_external(self) -> np.ndarray:
+        """Applied and contact forces together, as generalised forces on the robot."""
+        if self.f_contact_feature is None:
+            return self.f_feature
+        return self.f_feature + self.f_contact_feature
 
 
 def row_index(model: Model, name: str) -> int:
-    """An output by coordinate (``h``), ``task.coord`` or ``joint:NAME``."""
-    for r in model.rows:
-        if name in (r.name, f"{r.task}.{r.name}"):
-            return r.index
-    raise SpecError(
-        Location(model.spec.source),
-        f"output '{name}'",
-        "the experiment needs this output and the spec has none",
-        ", ".join(r.name for r in model.rows),
-    )
+    """An output by label (``cyl.h``), unique short name (``h``) or ``joint:NAME``."""
+    return output_index(model.spec, Ref(name, Location(model.spec.source)))
 
 
 def joint_damping(plant: LwrPlant, q0: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
@@ -70,29 +123,37 @@ def joint_damping(plant: LwrPlant, q0: np.ndarray, stiffness: np.ndarray) -> np.
     return 2.0 * JOINT_DAMPING_RATIO * np.sqrt(stiffness * np.diag(full)[: plant.n])
 
 
+Piece = Trapezoid | Step | Series
+
+
+def _chain(profile: Profile, initial: float) -> list[Piece]:
+    pieces: list[Piece] = []
+    previous = initial
+    for seg in profile.segments:
+        pieces.append(seg.piece(previous))
+        previous = seg.last
+    return pieces
+
+
 class Setpoints:
-    """y_d, ẏ_d, τ_y,d, τ̇_y,d at any time, from the scenario's chained trapezoidal moves."""
+    """y_d, ẏ_d, τ_y,d, τ̇_y,d at any time, from the scenario's profiles: per output, its
+    pieces in time order, each starting from where the previous one ended (y_d from the outputs
+    at the start, τ_y,d from 0); the last piece that has started gives the value."""
 
     def __init__(self, model: Model, scenario: Scenario, y0: np.ndarray) -> None:
         m = model.m
-        tau0 = np.zeros(m)
-        for name, value in scenario.initial_force.items():
-            tau0[row_index(model, name)] = value
-        self.y0, self.tau0 = y0.copy(), tau0
-        self.position: list[list[Trapezoid]] = [[] for _ in range(m)]
-        self.force: list[list[Trapezoid]] = [[] for _ in range(m)]
-        last_y, last_tau = y0.copy(), tau0.copy()
-        for mv in sorted(scenario.moves, key=lambda x: x.start):
-            i = row_index(model, mv.output)
-            if mv.kind == "position":
-                self.position[i].append(Trapezoid(mv.start, mv.duration, last_y[i], mv.to))
-                last_y[i] = mv.to
-            else:
-                self.force[i].append(Trapezoid(mv.start, mv.duration, last_tau[i], mv.to))
-                last_tau[i] = mv.to
+        self.y0, self.tau0 = y0.copy(), np.zeros(m)
+        self.position: list[list[Piece]] = [[] for _ in range(m)]
+        self.force: list[list[Piece]] = [[] for _ in range(m)]
+        for p in scenario.setpoints:
+            i = output_index(model.spec, p.output)
+            self.position[i] = _chain(p, float(self.y0[i]))
+        for p in scenario.forces:
+            i = output_index(model.spec, p.output)
+            self.force[i] = _chain(p, 0.0)
 
     @staticmethod
-    def _eval(moves: list[Trapezoid], initial: float, t: float) -> tuple[float, float]:
+    def _eval(moves: list[Piece], initial: float, t: float) -> tuple[float, float]:
         value, rate = initial, 0.0
         for mv in moves:
             if t < mv.t0:
@@ -101,12 +162,10 @@ class Setpoints:
         return value, rate
 
     @staticmethod
-    def _sample(
-        moves: list[Trapezoid], initial: float, t: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def _sample(moves: list[Piece], initial: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         value, rate = np.full(t.shape, initial), np.zeros(t.shape)
         started = np.ones(t.shape, dtype=bool)
-        for mv in moves:  # as _eval: the last move that has started (moves sorted by start)
+        for mv in moves:  # as _eval: the last piece that has started (pieces in time order)
             started &= t >= mv.t0
             v, r = mv.sample(t)
             value, rate = np.where(started, v, value), np.where(started, r, rate)
@@ -141,11 +200,12 @@ def run(
     """Simulate ``scenario`` with ``controller`` on ``plant``; returns the log.
 
     Everything that does not depend on the robot's motion is computed for the whole run before
-    the loop (set-points, pushes, weight switches); the controller's inputs and outputs of every
-    step are rows of a preallocated batch (:func:`itasc_spec.backends.base.make_batch`), which is
-    also the log; the feature projection of the applied force is computed after the loop, for
-    the steps with a force. Per step the loop itself only copies q, τ_ext and the tool point.
-    The controller's ``reset`` closes the loop at the start (its backend's start-up closure).
+    the loop (set-points, pushes, weight switches, when faults act); the controller's inputs and
+    outputs of every step are rows of a preallocated batch
+    (:func:`itasc_spec.backends.base.make_batch`), which is also the log; the feature projections
+    of the applied and contact forces are computed after the loop, for the steps with a force.
+    Per step the loop itself only copies q, τ_ext and the tool point. The controller's ``reset``
+    closes the loop at the start (its backend's start-up closure).
     """
     n, m = model.n, model.m
     params = model.default_parameters()
@@ -168,6 +228,9 @@ def run(
     inputs = batch.inputs
     inputs["y_d"], inputs["y_d_dot"], inputs["tau_y_d"], inputs["tau_y_d_dot"] = setpoints.sample(t)
     q_in, tau_in = inputs["q"], inputs["tau_ext"]
+    faults = FaultInjector(model, scenario, t)
+    given = {"q": q_in, "tau_ext": tau_in}
+    faulty = faults.active
 
     # weight switches: the step at which each applies, and w of every step; the run starts
     # from the spec's weights even if an earlier run on this controller switched them
@@ -176,23 +239,24 @@ def run(
     w_log = np.empty((steps, m))
     w_log[:] = w
     switch_at: list[tuple[int, np.ndarray]] = []
-    for sw in sorted(scenario.switches, key=lambda s: s.t):
-        reached = np.flatnonzero(t >= sw.t)
+    for sw in sorted(scenario.switches, key=lambda s: s.at):
+        reached = np.flatnonzero(t >= sw.at)
         if reached.size == 0:
             break
         w = w.copy()
-        w[row_index(model, sw.output)] = sw.weight
+        w[output_index(model.spec, sw.output)] = sw.weight
         switch_at.append((int(reached[0]), w))
         w_log[reached[0] :] = w
 
-    # the applied force: pushes for the whole run; the hands add theirs in the loop
+    # the applied force: pushes for the whole run; the hands and pads add theirs in the loop
     force = np.zeros((steps, 3))
     for push in scenario.pushes:
         force += push.sample(t)
     hands = list(enumerate(scenario.hands))
+    pads = scenario.environment.pads
     hand_from = min((h.start for _, h in hands), default=np.inf)
     hand_to = max((h.stop for _, h in hands), default=-np.inf)
-    if scenario.pads:  # state-dependent forces all along
+    if pads:  # state-dependent forces all along
         hand_from, hand_to = -np.inf, np.inf
     anchors: dict[int, np.ndarray] = {}
 
@@ -224,7 +288,7 @@ def run(
                     anchors[h] = tool[k].copy()  # the hand grabs the tool where it is
                 if h in anchors:
                     f += hand.force(tk, anchors[h], tool[k], vel)
-            for pad in scenario.pads:
+            for pad in pads:
                 f += pad.force(tool[k], vel)
             on = bool(f[0] or f[1] or f[2])
         if on:
@@ -236,6 +300,10 @@ def run(
             wrench_on = False
         q_in[k] = q_now
         tau_in[k] = tau_ext
+        if faults.any:
+            faults.record(k, q_now, tau_ext)
+            if faulty[k]:
+                faults.apply(k, given)
         step(k)
         if q_next is None:
             q_next = batch.outputs["q_cmd_next"]
@@ -249,7 +317,46 @@ def run(
             progress(k, steps)
     if progress is not None:
         progress(steps, steps)
-    return _log(model, batch, t, w_log, tool, force, rot, f_contact)
+    q_true = faults.raw["q"] if faults.any else None
+    log = _log(model, batch, t, w_log, tool, force, rot, f_contact, q_true)
+    log.f_contact_feature = _contact_features(model, batch, plant, log)
+    return log
+
+
+def _feature_rows(model: Model) -> list[tuple[int, int]]:
+    """(VKC coordinate, output row) of the first loop task's coordinate outputs."""
+    task0 = model.spec.loop_tasks[0]
+    return [
+        (list(task0.coords).index(r.coord), r.index)
+        for r in model.rows
+        if r.task == task0.name and r.coord
+    ]
+
+
+def _features(
+    model: Model, batch: Batch, on: np.ndarray, rot: np.ndarray, force: np.ndarray, steps: int
+) -> np.ndarray:
+    """World forces at the tool (``force``, rotations ``rot``, at the steps ``on``) as
+    generalised forces on the robot along the first loop task's outputs: J_vkcᵀ [Rᵀ f; 0]."""
+    out = np.zeros((steps, model.m))
+    if on.size:
+        j_vkc = _columns(batch, "J_vkc")[on, :6, :]
+        wrench = np.zeros((on.size, 6))
+        wrench[:, :3] = np.einsum("kji,kj->ki", rot, force)
+        f_feat = np.einsum("kij,ki->kj", j_vkc, wrench)
+        for c, r in _feature_rows(model):
+            out[on, r] = f_feat[:, c]
+    return out
+
+
+def _contact_features(model: Model, batch: Batch, plant: LwrPlant, log: RunLog) -> np.ndarray:
+    """The contact force on the arm as if it acted at the tool point (it does when the tool
+    touches a surface), projected like the applied force; the tool's rotation at the start of
+    each step with a contact, by forward kinematics of the plant's joints then."""
+    on = np.flatnonzero(log.f_contact.any(axis=1))
+    q = log.q if log.q_true is None else log.q_true
+    rot = np.array([plant.tool_pose(q[k])[:3, :3] for k in on.tolist()]).reshape(-1, 3, 3)
+    return _features(model, batch, on, rot, log.f_contact[on], log.t.size)
 
 
 def _columns(batch: Batch, name: str) -> np.ndarray:
@@ -270,27 +377,13 @@ def _log(
     force: np.ndarray,
     rot: np.ndarray,
     f_contact: np.ndarray,
+    q_true: np.ndarray | None = None,
 ) -> RunLog:
-    steps, m = t.size, model.m
+    steps = t.size
     out, inputs = batch.outputs, batch.inputs
     names = out.dtype.names or ()
-    # the applied force as generalised forces on the robot along task 0's coordinates:
-    # J_vkcᵀ [R_toolᵀ f; 0] (zero where no force is applied)
-    task0 = model.spec.loop_tasks[0]
-    coord_rows = [
-        (list(task0.coords).index(r.coord), r.index)
-        for r in model.rows
-        if r.task == task0.name and r.coord
-    ]
-    f_feature = np.zeros((steps, m))
     on = np.flatnonzero(force.any(axis=1))
-    if on.size:
-        j_vkc = _columns(batch, "J_vkc")[on, :6, :]
-        wrench = np.zeros((on.size, 6))
-        wrench[:, :3] = np.einsum("kji,kj->ki", rot[on], force[on])
-        f_feat = np.einsum("kij,ki->kj", j_vkc, wrench)
-        for c, r in coord_rows:
-            f_feature[on, r] = f_feat[:, c]
+    f_feature = _features(model, batch, on, rot[on], force[on], steps)
     status = (
         np.array(out["status"], dtype=np.int32)
         if "status" in names
@@ -314,4 +407,7 @@ def _log(
         f_contact=f_contact,
         C_y=_columns(batch, "C_y"),
         row_names=tuple(r.name for r in model.rows),
+        chi_f=_columns(batch, "chi_f"),
+        q_true=None if q_true is None else q_true.copy(),
+        labels=tuple(r.label for r in model.rows),
     )

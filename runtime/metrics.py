@@ -1,26 +1,33 @@
-"""What each experiment shows, measured from the log next to what the paper's equations predict.
+"""A scenario's metrics measured on a run's log, each next to what the paper's equations predict
+and judged by its bound (:class:`runtime.scenario.Metric`).
 
-Each figure carries its acceptance bound (from issue 4) so that the report and the tests judge
-it the same way.
+The kinds (``docs/scenarios.md``): ``error``, ``tool_error``, ``force``, ``force_error``,
+``static_displacement`` (eq. 26), ``stiffness`` (eq. 27, in a window or along it),
+``damper_velocity`` (eq. 28), ``time_constant`` and ``time_lag`` (eq. 25), ``settling_time``,
+``tool_motion``, ``joint_rate``, ``joint_margin`` and ``held_steps``. Every run also reports the
+limit margins (``joint_rate``, ``joint_margin``) unless its scenario lists them itself.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from itasc_spec.model import Model
-from runtime.loop import RunLog, row_index
-from runtime.scenario import Scenario
+from itasc_spec.model.status import HOLDS
+from runtime.loop import RunLog
+from runtime.scenario import Metric, Scenario, output_index
+from runtime.scenario_metrics import UNITS
 
 
 @dataclass(frozen=True)
 class Figure:
     name: str
     measured: float
-    predicted: float | None  # what the equations say, if they say something
+    predicted: float | None  # what the equations say (or the scenario's target), if anything
     unit: str
     bound: str  # the acceptance rule, in words
     passed: bool | None  # None: reported only
@@ -37,261 +44,357 @@ def _num(x: float) -> str:
     return f"{x:.4g}"
 
 
-def _window(log: RunLog, scenario: Scenario, name: str) -> np.ndarray:
-    a, b = scenario.windows[name]
-    return (log.t >= a) & (log.t <= min(b, log.t[-1]))
+class _Run:
+    """One log, its model and scenario: what every metric needs."""
+
+    def __init__(self, log: RunLog, model: Model, sc: Scenario) -> None:
+        self.log, self.model, self.sc = log, model, sc
+        self.kp = np.asarray(model.default_parameters()["kp"], dtype=float)
+
+    def sel(self, metric: Metric) -> np.ndarray:
+        log = self.log
+        if metric.window is None:
+            return np.ones(log.t.size, dtype=bool)
+        a, b = metric.window
+        return (log.t >= a) & (log.t <= min(b, log.t[-1]))
+
+    def row(self, metric: Metric) -> int:
+        assert metric.output is not None
+        return output_index(self.model.spec, metric.output)
+
+    def linear(self, i: int) -> bool:
+        return self.model.rows[i].linear
+
+    def force(self, source: str) -> np.ndarray:
+        """The generalised forces the robot exerts along the outputs, by ``source``: the
+        controller's τ_y, or minus the true contact / applied / both forces on the robot."""
+        log = self.log
+        if source == "controller":
+            return log.tau_y
+        if source == "contact":
+            assert log.f_contact_feature is not None
+            return -log.f_contact_feature
+        if source == "applied":
+            return -log.f_feature
+        return -log.f_external
 
 
-def _rel_figure(name: str, measured: float, predicted: float, unit: str, tol: float) -> Figure:
-    ok = abs(measured - predicted) <= tol * abs(predicted)
-    return Figure(name, measured, predicted, unit, f"within {tol:.0%} of prediction", ok)
+def _stat(x: np.ndarray, stat: str) -> float:
+    if x.size == 0:
+        return math.nan
+    if stat == "max":
+        return float(np.abs(x).max())
+    if stat == "mean":
+        return float(np.mean(x))
+    return float(np.sqrt(np.mean(x**2)))
 
 
-def tool_error_mm(log: RunLog, model: Model, sel: np.ndarray) -> np.ndarray:
-    """Distance [mm] between the tool and where the set-points put it (cylindrical rows)."""
-    h, th, r = (row_index(model, c) for c in ("h", "theta", "r"))
+def _judge(
+    metric: Metric,
+    name: str,
+    measured: float,
+    predicted: float | None,
+    unit: str,
+    default_bound: str = "reported",
+) -> Figure:
+    text = default_bound if metric.bound is None else metric.bound.text(unit)
+    if metric.note:
+        text += f" {metric.note}" if metric.note.startswith("(") else f"; {metric.note}"
+    passed = None if metric.bound is None else metric.bound.met(measured, predicted)
+    return Figure(metric.name or name, measured, predicted, unit, text, passed)
 
-    def point(y: np.ndarray) -> np.ndarray:
-        return np.stack([-y[:, r] * np.sin(y[:, th]), y[:, r] * np.cos(y[:, th]), y[:, h]], 1)
 
-    return 1e3 * np.linalg.norm(point(log.y[sel]) - point(log.y_d[sel]), axis=1)
+def _scaled(metric: Metric, base: str) -> tuple[float, str]:
+    unit = metric.unit or base
+    return UNITS[unit], unit
 
 
-def static_prediction(log: RunLog, model: Model, sel: np.ndarray) -> np.ndarray:
-    """Eq. 26 solved for the displacement of the impedance rows under the applied force:
+# ---- errors and forces ---------------------------------------------------------------------------
+
+
+def error(r: _Run, mt: Metric) -> Figure:
+    i, sel = r.row(mt), r.sel(mt)
+    scale, unit = _scaled(mt, "m" if r.linear(i) else "rad")
+    e = r.log.y[sel, i] - r.log.y_d[sel, i]
+    value = scale * _stat(e, mt.stat)
+    assert mt.output is not None
+    return _judge(mt, f"{mt.stat} error of {mt.output.name}", value, mt.target, unit)
+
+
+def vkc_point(model: Model, task: str, coords: np.ndarray) -> np.ndarray:
+    """The position of o2 in o1 (rows of ``coords``: the task's six VKC coordinates)."""
+    prims = next(t for t in model.spec.loop_tasks if t.name == task).vkc
+    n = coords.shape[0]
+    p = np.zeros((n, 3))
+    rot = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    for k, prim in enumerate(prims):
+        v = coords[:, k]
+        ax = prim.type.axis
+        if prim.type.is_rotation:
+            c, s = np.cos(v), np.sin(v)
+            step = np.zeros((n, 3, 3))
+            a, b = [(1, 2), (2, 0), (0, 1)][ax]
+            step[:, ax, ax] = 1.0
+            step[:, a, a], step[:, a, b], step[:, b, a], step[:, b, b] = c, -s, s, c
+            rot = rot @ step
+        else:
+            p = p + rot[:, :, ax] * v[:, None]
+    return p
+
+
+def tool_points(r: _Run, task: str, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """o2 in o1 where the outputs are (y) and where the set-points put it (y_d); the task's
+    coordinates that are no output as the loop closure has them (χ_f)."""
+    log, model = r.log, r.model
+    ti = [t.name for t in model.spec.loop_tasks].index(task)
+    spec_task = model.spec.loop_tasks[ti]
+    assert log.chi_f is not None
+    actual = log.chi_f[sel, 6 * ti : 6 * ti + 6].copy()
+    wanted = actual.copy()
+    for row in model.rows:
+        if row.task == task and row.coord is not None:
+            k = list(spec_task.coords).index(row.coord)
+            actual[:, k], wanted[:, k] = log.y[sel, row.index], log.y_d[sel, row.index]
+    return vkc_point(model, task, actual), vkc_point(model, task, wanted)
+
+
+def tool_error(r: _Run, mt: Metric) -> Figure:
+    task = mt.task or r.model.spec.loop_tasks[0].name
+    scale, unit = _scaled(mt, "mm")
+    p, p_d = tool_points(r, task, r.sel(mt))
+    e = scale * np.linalg.norm(p - p_d, axis=1)
+    return _judge(mt, f"{mt.stat} tool position error ({task})", _stat(e, mt.stat), mt.target, unit)
+
+
+def force(r: _Run, mt: Metric) -> Figure:
+    i, sel = r.row(mt), r.sel(mt)
+    unit = "N" if r.linear(i) else "N·m"
+    value = _stat(r.force(mt.source)[sel, i], mt.stat)
+    assert mt.output is not None
+    return _judge(mt, f"{mt.stat} of τ_{mt.output.name} ({mt.source})", value, mt.target, unit)
+
+
+def force_error(r: _Run, mt: Metric) -> Figure:
+    i, sel = r.row(mt), r.sel(mt)
+    unit = "N" if r.linear(i) else "N·m"
+    e = r.force(mt.source)[sel, i] - r.log.tau_y_d[sel, i]
+    assert mt.output is not None
+    name = f"{mt.stat} force error along {mt.output.name} ({mt.source})"
+    return _judge(mt, name, _stat(e, mt.stat), mt.target, unit)
+
+
+def settling_time(r: _Run, mt: Metric) -> Figure:
+    """From ``since`` (default: the window's start), how long until |τ − τ_y,d| stays within
+    the tolerance to the window's end (NaN: it never does)."""
+    i, sel = r.row(mt), r.sel(mt)
+    since = mt.since if mt.since is not None else (mt.window or (0.0, 0.0))[0]
+    sel &= r.log.t >= since
+    t = r.log.t[sel]
+    e = np.abs(r.force(mt.source)[sel, i] - r.log.tau_y_d[sel, i])
+    assert mt.tolerance is not None and mt.output is not None
+    outside = np.flatnonzero(e > mt.tolerance)
+    if outside.size == 0:
+        value = 0.0
+    elif outside[-1] == t.size - 1:
+        value = math.nan
+    else:
+        value = float(t[outside[-1] + 1] - since)
+    unit = "N" if r.linear(i) else "N·m"
+    name = f"time until τ_{mt.output.name} stays within {mt.tolerance:g} {unit} of τ_d"
+    return _judge(mt, name, value, None, "s")
+
+
+def tool_motion(r: _Run, mt: Metric) -> Figure:
+    sel = r.sel(mt)
+    scale, unit = _scaled(mt, "mm")
+    tool = r.log.tool[sel]
+    value = float(scale * np.abs(tool - tool[0]).max()) if tool.size else math.nan
+    return _judge(mt, "max tool motion", value, mt.target, unit)
+
+
+# ---- the paper's equations -----------------------------------------------------------------------
+
+
+def static_prediction(log: RunLog, sel: np.ndarray) -> np.ndarray:
+    """Eq. 26 solved for the displacement of the impedance rows under the external force:
     y − y_d = W/(1 − W) 𝔆_y f, with f the generalised force on the robot (f = −τ_y)."""
     w = log.w[sel].mean(0)
     c_y = log.C_y[sel].mean(0)
-    f = log.f_feature[sel].mean(0)
+    f = log.f_external[sel].mean(0)
     ratio = np.where((w > 0) & (w < 1), w / np.where(w < 1, 1 - w, 1), 0.0)
     return ratio * (c_y @ f)
 
 
-def exp_position_push(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
-    push, steady = _window(log, sc, "push"), _window(log, sc, "steady")
-    return [
-        Figure(
-            "max tool deviation during the push",
-            float(tool_error_mm(log, model, push).max()),
-            None,
-            "mm",
-            "reported",
-            None,
-        ),
-        Figure(
-            "steady-state tool error after release",
-            float(tool_error_mm(log, model, steady).max()),
-            0.0,
-            "mm",
-            "< 1 mm",
-            bool(tool_error_mm(log, model, steady).max() < 1.0),
-        ),
-    ]
+def static_displacement(r: _Run, mt: Metric) -> Figure:
+    i, sel, log = r.row(mt), r.sel(mt), r.log
+    disp = (log.y[sel] - log.y_d[sel]).mean(0)
+    pred = static_prediction(log, sel)
+    assert mt.output is not None
+    return _judge(
+        mt,
+        f"static displacement of {mt.output.name} (eq. 26)",
+        float(disp[i]),
+        float(pred[i]),
+        "m" if r.linear(i) else "rad",
+    )
 
 
-def exp_impedance_push(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
-    static = _window(log, sc, "static")
-    disp = (log.y[static] - log.y_d[static]).mean(0)
-    pred = static_prediction(log, model, static)
-    figs = []
-    for name, unit in (("h", "m"), ("theta", "rad")):
-        i = row_index(model, name)
-        figs.append(
-            _rel_figure(
-                f"static displacement of {name} (eq. 26)",
-                float(disp[i]),
-                float(pred[i]),
-                unit,
-                0.10,
-            )
-        )
-        k = (1 - log.w[static, i].mean()) / (log.w[static, i].mean() * log.C_y[static, i, i].mean())
-        figs.append(
-            Figure(
-                f"stiffness along {name} (eq. 27)",
-                float(log.f_feature[static, i].mean() / disp[i]),
-                float(k),
-                "N/m" if unit == "m" else "N·m/rad",
-                "reported (diagonal form)",
-                None,
-            )
-        )
-    figs.append(_first_order_fit(log, model, sc))
-    return figs
+def stiffness(r: _Run, mt: Metric) -> Figure:
+    """(f + τ_y,d)/(y − y_d) against eq. 27's (1 − w)/(w 𝔆_y,ii): of the window's means, or
+    ``along`` it, the sample that departs most from its own prediction."""
+    i, sel, log = r.row(mt), r.sel(mt), r.log
+    unit = "N/m" if r.linear(i) else "N·m/rad"
+    assert mt.output is not None
+    f = log.f_external[sel, i] + log.tau_y_d[sel, i]
+    if mt.along:
+        k = f / (log.y[sel, i] - log.y_d[sel, i])
+        w = log.w[sel, i]
+        pred = (1 - w) / (w * log.C_y[sel, i, i])
+        worst = int(np.argmax(np.abs(k / pred - 1.0))) if k.size else 0
+        name = f"stiffness along {mt.output.name} (eq. 27), the sample furthest from it"
+        return _judge(mt, name, float(k[worst]), float(pred[worst]), unit)
+    disp = (log.y[sel] - log.y_d[sel]).mean(0)
+    w_mean = log.w[sel, i].mean()
+    pred_k = (1 - w_mean) / (w_mean * log.C_y[sel, i, i].mean())
+    return _judge(
+        mt,
+        f"stiffness along {mt.output.name} (eq. 27)",
+        float(f.mean() / disp[i]),
+        float(pred_k),
+        unit,
+    )
 
 
-def _first_order_fit(log: RunLog, model: Model, sc: Scenario) -> Figure:
-    """After release the free impedance rows return as e(t) = e0 exp(−t/τ); eq. 25 with no force
-    predicts τ = 1/((1 − w) kp). Fit τ on h by log-linear least squares."""
-    sel = _window(log, sc, "release")
-    i = row_index(model, "h")
+def damper_velocity(r: _Run, mt: Metric) -> Figure:
+    """The slope of y in the window against eq. 28: ẏ = K_p w (𝔆_y f)_i."""
+    i, sel, log = r.row(mt), r.sel(mt), r.log
+    vel = float(np.polyfit(log.t[sel], log.y[sel, i], 1)[0])
+    kp = log.w[sel, i].mean() * r.kp[i]
+    pred = float(kp * (log.C_y[sel].mean(0) @ log.f_external[sel].mean(0))[i])
+    assert mt.output is not None
+    return _judge(
+        mt,
+        f"velocity of {mt.output.name} (eq. 28 damper)",
+        vel,
+        pred,
+        "m/s" if r.linear(i) else "rad/s",
+    )
+
+
+def time_constant(r: _Run, mt: Metric) -> Figure:
+    """The free return of an impedance output, e(t) = e0 exp(−t/τ) fitted log-linearly, against
+    eq. 25 with no force: τ = 1/((1 − w) K_p)."""
+    i, sel, log = r.row(mt), r.sel(mt), r.log
     e = np.abs(log.y[sel, i] - log.y_d[sel, i])
     t = log.t[sel]
     keep = e > 0.02 * e.max()
     slope = np.polyfit(t[keep] - t[0], np.log(e[keep]), 1)[0]
     w = log.w[sel, i].mean()
-    kp = model.default_parameters()["kp"][i]
-    pred = 1.0 / ((1 - w) * kp)
-    return _rel_figure(
-        "return time constant of h after release", float(-1.0 / slope), float(pred), "s", 0.25
-    )
+    pred = 1.0 / ((1 - w) * r.kp[i])
+    assert mt.output is not None
+    return _judge(mt, f"time constant of {mt.output.name}", float(-1.0 / slope), float(pred), "s")
 
 
-def exp_force_push(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
-    sel = _window(log, sc, "damper")
-    figs = []
-    for name, unit in (("h", "m/s"), ("theta", "rad/s")):
-        i = row_index(model, name)
-        vel = float(np.polyfit(log.t[sel], log.y[sel, i], 1)[0])
-        kp = log.w[sel, i].mean() * model.default_parameters()["kp"][i]
-        pred = float(kp * (log.C_y[sel].mean(0) @ log.f_feature[sel].mean(0))[i])
-        figs.append(
-            _rel_figure(f"velocity of {name} under the push (eq. 28 damper)", vel, pred, unit, 0.10)
-        )
-    r = row_index(model, "r")
-    dev = float(1e3 * np.abs(log.y[sel, r] - log.y_d[sel, r]).max())
-    figs.append(
-        Figure(
-            "max deviation of r from the cylinder under the push",
-            dev,
-            0.0,
-            "mm",
-            "< 1 mm",
-            dev < 1.0,
-        )
-    )
-    dev_all = float(1e3 * np.abs(log.y[:, r] - log.y_d[:, r]).max())
-    figs.append(
-        Figure(
-            "max deviation of r over the whole run (release, hand)",
-            dev_all,
-            None,
-            "mm",
-            "reported",
-            None,
-        )
-    )
-    return figs
-
-
-def exp_position_move(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
-    move, steady = _window(log, sc, "move"), _window(log, sc, "steady")
-    th = row_index(model, "theta")
-    e_move = tool_error_mm(log, model, move)
-    e_ss = float(tool_error_mm(log, model, steady).max())
-    return [
-        Figure(
-            "max tool tracking error during the move",
-            float(e_move.max()),
-            None,
-            "mm",
-            "reported",
-            None,
-        ),
-        Figure(
-            "max θ tracking error during the move",
-            float(np.abs(log.y[move, th] - log.y_d[move, th]).max()),
-            None,
-            "rad",
-            "reported",
-            None,
-        ),
-        Figure("steady-state tool error", e_ss, 0.0, "mm", "< 1 mm", e_ss < 1.0),
-    ]
-
-
-def time_lag(log: RunLog, model: Model, sel: np.ndarray, name: str = "theta") -> float:
-    """The delay s [s], up to 2 s, that best aligns y(t) with y_d(t − s) during the move."""
-    i = row_index(model, name)
+def time_lag(r: _Run, mt: Metric) -> Figure:
+    """The delay s [s], up to 2 s, that best aligns y(t) with y_d(t − s), against eq. 25 with
+    zero force: w/((1 − w) K_p)."""
+    i, sel, log = r.row(mt), r.sel(mt), r.log
     y, yd = log.y[sel, i], log.y_d[sel, i]
     dt = float(log.t[1] - log.t[0])
     shifts = range(min(int(2.0 / dt), y.size // 2))
     errors = [float(np.mean((y[k:] - yd[: yd.size - k]) ** 2)) for k in shifts]
-    return float(np.argmin(errors)) * dt
+    lag = float(np.argmin(errors)) * dt
+    w = float(log.w[sel, i].mean())
+    assert mt.output is not None
+    return _judge(
+        mt,
+        f"time lag of {mt.output.name} behind its set-point",
+        lag,
+        w / ((1 - w) * float(r.kp[i])),
+        "s",
+    )
 
 
-def exp_impedance_move(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
-    move, steady = _window(log, sc, "move"), _window(log, sc, "steady")
-    th = row_index(model, "theta")
-    w = float(log.w[move, th].mean())
-    kp = float(model.default_parameters()["kp"][th])
-    lag = time_lag(log, model, move)
-    e_ss = float(tool_error_mm(log, model, steady).max())
-    return [
-        Figure(
-            f"time lag of θ behind θ_d ({sc.sensing} τ_ext)",
-            lag,
-            w / ((1 - w) * kp),
-            "s",
-            "reported; eq. 25 with zero force predicts w/((1−w) kp)",
-            None,
-        ),
-        Figure(
-            "max tool tracking error during the move",
-            float(tool_error_mm(log, model, move).max()),
-            None,
-            "mm",
-            "reported",
-            None,
-        ),
-        Figure(
-            "RMS of the sensed τ_θ during the move (inertia leaking into the estimate)",
-            float(np.sqrt(np.mean(log.tau_y[move, th] ** 2))),
-            None,
-            "N·m",
-            "reported",
-            None,
-        ),
-        Figure("steady-state tool error", e_ss, 0.0, "mm", "reported", None),
-    ]
+# ---- limits and status ---------------------------------------------------------------------------
 
 
-def exp_force_contact(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
-    sel = _window(log, sc, "profile")
-    h = row_index(model, "h")
-    err_ctrl = log.tau_y[sel, h] - log.tau_y_d[sel, h]
-    # what the robot really exerts on the table along h (upwards): minus the contact force on it
-    err_true = -log.f_contact[sel, 2] - log.tau_y_d[sel, h]
-    motion = float(1e3 * np.abs(log.tool[sel] - log.tool[sel][0]).max())
-    rms = float(np.sqrt(np.mean(err_ctrl**2)))
-    return [
-        Figure(
-            "RMS force-tracking error along h (controller's τ_h)",
-            rms,
-            0.0,
-            "N",
-            "< 0.5 N",
-            rms < 0.5,
-        ),
-        Figure(
-            "RMS error of the true contact force",
-            float(np.sqrt(np.mean(err_true**2))),
-            0.0,
-            "N",
-            "reported",
-            None,
-        ),
-        Figure("max tool motion during the force profile", motion, None, "mm", "reported", None),
-    ]
+def joint_rate(r: _Run, mt: Metric) -> Figure:
+    return _limit(mt, joint_rate_figure(r.log, r.model, r.sel(mt)))
 
 
-METRICS = {
-    1: exp_position_push,
-    2: exp_impedance_push,
-    3: exp_force_push,
-    4: exp_position_move,
-    5: exp_impedance_move,
-    6: exp_force_contact,
+def joint_margin(r: _Run, mt: Metric) -> Figure:
+    return _limit(mt, joint_margin_figure(r.log, r.model, r.sel(mt)))
+
+
+def _limit(mt: Metric, fig: Figure) -> Figure:
+    """A limit figure with the scenario's bound (and name, note) if it gives one, else its own
+    bound (below the limit)."""
+    judged = _judge(mt, fig.name, fig.measured, None, fig.unit, fig.bound)
+    passed = fig.passed if mt.bound is None else judged.passed
+    return Figure(judged.name, fig.measured, None, fig.unit, judged.bound, passed)
+
+
+def held_steps(r: _Run, mt: Metric) -> Figure:
+    sel = r.sel(mt)
+    count = float(np.count_nonzero(r.log.status[sel] & int(HOLDS)))
+    return _judge(mt, "steps the controller held (a HOLDS status bit)", count, None, "steps")
+
+
+def joint_rate_figure(log: RunLog, model: Model, sel: np.ndarray | None = None) -> Figure:
+    """The fastest joint command of the run as a fraction of its joint's velocity limit (the
+    URDF's or the spec's): below 1, no step of the generated C/FMU has VELOCITY_LIMIT."""
+    limits = np.array([j.velocity for j in model.spec.robot.joints])
+    q_cmd, t = (log.q_cmd, log.t) if sel is None else (log.q_cmd[sel], log.t[sel])
+    rates = np.abs(np.diff(q_cmd, axis=0)) / np.diff(t)[:, None]
+    peak = 100.0 * float(np.max(rates / limits)) if len(rates) else 0.0
+    name = "peak joint command rate, of its joint's velocity limit"
+    return Figure(name, peak, None, "%", "< 100 % (no VELOCITY_LIMIT)", peak < 100.0)
+
+
+def joint_margin_figure(log: RunLog, model: Model, sel: np.ndarray | None = None) -> Figure:
+    """How close the joint command came to a position limit (the URDF's): above 0, no step of
+    the generated C/FMU has JOINT_LIMIT."""
+    joints = model.spec.robot.joints
+    lower = np.array([j.lower for j in joints])
+    upper = np.array([j.upper for j in joints])
+    q_cmd = log.q_cmd if sel is None else log.q_cmd[sel]
+    margin = float(np.min(np.minimum(q_cmd - lower, upper - q_cmd)))
+    name = "smallest distance of the joint command to a position limit"
+    return Figure(name, margin, None, "rad", "> 0 (no JOINT_LIMIT)", margin > 0.0)
+
+
+KINDS: dict[str, Callable[[_Run, Metric], Figure]] = {
+    "error": error,
+    "tool_error": tool_error,
+    "force": force,
+    "force_error": force_error,
+    "static_displacement": static_displacement,
+    "stiffness": stiffness,
+    "damper_velocity": damper_velocity,
+    "time_constant": time_constant,
+    "time_lag": time_lag,
+    "settling_time": settling_time,
+    "tool_motion": tool_motion,
+    "joint_rate": joint_rate,
+    "joint_margin": joint_margin,
+    "held_steps": held_steps,
 }
+ALWAYS = ("joint_rate", "joint_margin")  # reported by every run
 
 
 def figures(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
-    """The experiment's figures; none if the run stops before one of its windows ends."""
-    cut = [
-        name
-        for name, (_, end) in sc.windows.items()
-        if end > log.t[-1] + 1.5 * (log.t[1] - log.t[0])
-    ]
+    """The scenario's figures; none if the run stops before one of its windows ends."""
+    end = log.t[-1] + 1.5 * (log.t[1] - log.t[0])
+    windows = {
+        **sc.windows,
+        **{
+            f"[{a:g}, {b:g}]": (a, b)
+            for m in sc.metrics
+            if m.window is not None and m.window_name is None
+            for a, b in [m.window]
+        },
+    }
+    cut = [name for name, (_, stop) in windows.items() if stop > end]
     if cut:
         return [
             Figure(
@@ -303,29 +406,15 @@ def figures(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
                 None,
             )
         ]
-    return [
-        *METRICS[sc.number](log, model, sc),
-        joint_rate_figure(log, model),
-        joint_margin_figure(log, model),
-    ]
+    run = _Run(log, model, sc)
+    out = []
+    for mt in sc.metrics:
+        fig = KINDS[mt.kind](run, mt)
+        out.append(Figure(fig.name.replace("{sensing}", sc.sensing), *_rest(fig)))
+    listed = {mt.kind for mt in sc.metrics}
+    out += [KINDS[k](run, Metric(k, "")) for k in ALWAYS if k not in listed]
+    return out
 
 
-def joint_rate_figure(log: RunLog, model: Model) -> Figure:
-    """The fastest joint command of the run as a fraction of its joint's velocity limit (the
-    URDF's or the spec's): below 1, no step of the generated C/FMU has VELOCITY_LIMIT."""
-    limits = np.array([j.velocity for j in model.spec.robot.joints])
-    rates = np.abs(np.diff(log.q_cmd, axis=0)) / np.diff(log.t)[:, None]
-    peak = 100.0 * float(np.max(rates / limits)) if len(rates) else 0.0
-    name = "peak joint command rate, of its joint's velocity limit"
-    return Figure(name, peak, None, "%", "< 100 % (no VELOCITY_LIMIT)", peak < 100.0)
-
-
-def joint_margin_figure(log: RunLog, model: Model) -> Figure:
-    """How close the joint command came to a position limit (the URDF's): above 0, no step of
-    the generated C/FMU has JOINT_LIMIT."""
-    joints = model.spec.robot.joints
-    lower = np.array([j.lower for j in joints])
-    upper = np.array([j.upper for j in joints])
-    margin = float(np.min(np.minimum(log.q_cmd - lower, upper - log.q_cmd)))
-    name = "smallest distance of the joint command to a position limit"
-    return Figure(name, margin, None, "rad", "> 0 (no JOINT_LIMIT)", margin > 0.0)
+def _rest(fig: Figure) -> tuple[float, float | None, str, str, bool | None]:
+    return fig.measured, fig.predicted, fig.unit, fig.bound, fig.passed

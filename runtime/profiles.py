@@ -1,4 +1,10 @@
-"""Set-point and disturbance generators: trapezoidal velocity profiles and human pushes."""
+"""Set-point and disturbance generators: trapezoidal moves, steps and time series of a
+set-point, human pushes, a spring hand and a soft pad.
+
+Every set-point piece has ``t0`` (when it starts), a call ``piece(t) -> (value, rate)`` and
+``sample(t) -> (value, rate)`` at every time of an array; :class:`runtime.loop.Setpoints`
+chains them per output, the last started piece giving the value.
+"""
 
 from __future__ import annotations
 
@@ -61,6 +67,50 @@ class Trapezoid:
         value = np.where(before, self.start, np.where(after, self.end, value))
         rate = np.where(before | after, 0.0, rate)
         return value, rate
+
+
+@dataclass(frozen=True)
+class Step:
+    """The set-point jumps to ``value`` at ``t0`` and holds it (rate 0)."""
+
+    t0: float
+    value: float
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        return self.value, 0.0
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        return np.full(t.shape, self.value), np.zeros(t.shape)
+
+
+@dataclass(frozen=True)
+class Series:
+    """A time series (``times`` strictly increasing, ``values`` at them): linear between its
+    samples, the rate the slope of the current segment; after the last sample its value holds
+    (rate 0). Before ``times[0]`` the series has not started (the previous piece's value)."""
+
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+
+    @property
+    def t0(self) -> float:
+        return self.times[0]
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        value, rate = self.sample(np.array([t]))
+        return float(value[0]), float(rate[0])
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        times, values = np.asarray(self.times), np.asarray(self.values)
+        value = np.interp(t, times, values)
+        if times.size < 2:
+            return value, np.zeros(t.shape)
+        slopes = np.diff(values) / np.diff(times)
+        seg = np.clip(np.searchsorted(times, t, side="right") - 1, 0, slopes.size - 1)
+        inside = (t >= times[0]) & (t < times[-1])
+        return value, np.where(inside, slopes[seg], 0.0)
 
 
 @dataclass(frozen=True)

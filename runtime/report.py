@@ -1,4 +1,5 @@
-"""Markdown summaries: one per run, and runs/REPORT.md with Table I."""
+"""Markdown summaries: one per run (``summary.md``: every metric, its bound and whether it was
+met), and ``runs/REPORT.md`` with the paper's Table I, built from the scenarios' ``table_i``."""
 
 from __future__ import annotations
 
@@ -7,16 +8,7 @@ from pathlib import Path
 
 from itasc_spec.model import Model
 from runtime.metrics import Figure
-from runtime.scenario import Scenario
-
-TABLE_I = {  # the paper's Table I: position, impedance, force outputs; situation
-    1: ("h, θ, r", "", "", "HRI"),
-    2: ("r", "h, θ", "", "HRI"),
-    3: ("r", "", "h, θ", "HRI"),
-    4: ("h, θ, r", "", "", "Free space"),
-    5: ("r", "h, θ", "", "Free space"),
-    6: ("θ, r", "", "h", "Contact"),
-}
+from runtime.scenario import Scenario, TableRow
 
 
 @dataclass(frozen=True)
@@ -32,6 +24,10 @@ class RunSummary:
     def passed(self) -> bool:
         return all(f.passed is not False for f in self.figures)
 
+    @property
+    def failed(self) -> list[Figure]:
+        return [f for f in self.figures if f.passed is False]
+
 
 def _table(figs: list[Figure]) -> list[str]:
     lines = ["| figure | measured | predicted | bound | met |", "|---|---|---|---|---|"]
@@ -41,10 +37,17 @@ def _table(figs: list[Figure]) -> list[str]:
 
 def write_summary(run: RunSummary, model: Model) -> Path:
     sc = run.scenario
-    modes = ", ".join(f"{r.name}: {r.mode.value} (w = {r.weight:g})" for r in model.rows)
+    modes = ", ".join(f"{r.label}: {r.mode.value} (w = {r.weight:g})" for r in model.rows)
+    head = f"Experiment {sc.number}" if sc.number is not None else f"Scenario {sc.name}"
+    verdict = (
+        "every bound met"
+        if run.passed
+        else ("**bounds not met**: " + "; ".join(f.name for f in run.failed))
+    )
     lines = [
-        f"# Experiment {sc.number}: {sc.title}",
+        f"# {head}: {sc.title}",
         "",
+        f"- scenario: `{sc.source}`; {verdict}",
         f"- spec: `{model.spec.source}` ({model.spec.sha256[:12]}), modes {modes}",
         f"- backend: {run.backend}; sensing: {sc.sensing} τ_ext; {sc.duration:g} s simulated "
         f"in {run.wall_time:.2f} s ({sc.duration / max(run.wall_time, 1e-9):.1f}× real time)",
@@ -74,7 +77,8 @@ def write_report(runs: list[RunSummary], out: Path, extra: list[str] | None = No
     ]
     for run in runs:
         sc = run.scenario
-        pos, imp, force, situation = TABLE_I[sc.number]
+        row = sc.table_i or TableRow(0, situation=sc.name)
+        pos, imp, force, situation = row.position, row.impedance, row.force, row.situation
         for k, f in enumerate(run.figures):
             head = (
                 [

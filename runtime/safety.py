@@ -20,7 +20,8 @@ from runtime.loop import RunLog, row_index, run
 from runtime.metrics import Figure
 from runtime.plant import LwrPlant
 from runtime.profiles import SoftPad
-from runtime.scenario import EXPERIMENTS, Move, Scenario, Switch
+from runtime.progress import Progress
+from runtime.scenario import EXPERIMENTS, Environment, Profile, Ref, Scenario, Segment, Switch
 
 SPEC = EXPERIMENTS.parent / "cylinder_lwr.yaml"
 TABLE_TOP = 0.3  # [m], runtime/models/build_lwr_mjcf.py
@@ -55,15 +56,13 @@ def _contact_scenario(weight: float, duration: float, surface: float = H_SURFACE
     """Approach the surface at h = ``surface`` in position, then switch h to weight w with
     τ_h,d = −10 N."""
     return Scenario(
-        number=0,
         title=f"contact, w = {weight:g}",
         spec=SPEC,
-        modes={},
-        sensing="estimated",
         duration=duration,
-        moves=(Move("h", "position", 0.0, 2.5, surface),),
-        initial_force={"h": CONTACT_FORCE},
-        switches=(Switch(SWITCH_T, "h", weight),),
+        name=f"contact_w{weight:g}",
+        setpoints=(Profile(Ref("h"), (Segment("move", 0.0, surface, 2.5),)),),
+        forces=(Profile(Ref("h"), (Segment("hold", 0.0, CONTACT_FORCE),)),),
+        switches=(Switch(SWITCH_T, Ref("h"), weight),),
     )
 
 
@@ -73,26 +72,28 @@ def _run(
     backend: str,
     workdir: Path,
     compliance: np.ndarray | None = None,
+    quiet: bool = True,
 ) -> RunLog:
     controller = make_controller(model, backend, workdir)
     if compliance is not None:
         controller.set_parameters({"compliance_cylinder": compliance})
-    return run(model, sc, controller, _plant(model))
+    progress = Progress(f"safety: {sc.title} ({backend})", enabled=False if quiet else None)
+    try:
+        return run(model, sc, controller, _plant(model), progress=progress)
+    finally:
+        progress.close()
 
 
-def free_space_force(backend: str, workdir: Path) -> Study:
+def free_space_force(backend: str, workdir: Path, quiet: bool = True) -> Study:
     """h in force with τ_h,d = −3 N and nothing to push on: a damper (eq. 28), not a runaway."""
     model = itasc_spec.load(SPEC, {"h": "force", "theta": "position"})
     sc = Scenario(
-        number=0,
         title="free-space force",
         spec=SPEC,
-        modes={},
-        sensing="estimated",
         duration=3.0,
-        initial_force={"h": -3.0},
+        forces=(Profile(Ref("h"), (Segment("hold", 0.0, -3.0),)),),
     )
-    log = _run(model, sc, backend, workdir)
+    log = _run(model, sc, backend, workdir, quiet=quiet)
     h = row_index(model, "h")
     sel = log.t > 1.0
     vel = float(np.polyfit(log.t[sel], log.y[sel, h], 1)[0])
@@ -118,12 +119,12 @@ def free_space_force(backend: str, workdir: Path) -> Study:
     )
 
 
-def contact_over_weights(backend: str, workdir: Path) -> Study:
+def contact_over_weights(backend: str, workdir: Path, quiet: bool = True) -> Study:
     """Rigid table, h switched from position to w ∈ [0, 1] with τ_h,d = −10 N."""
     model = _model()
     figs, logs = [], {}
     for w in WEIGHTS:
-        log = _run(model, _contact_scenario(w, CONTACT_DURATION), backend, workdir)
+        log = _run(model, _contact_scenario(w, CONTACT_DURATION), backend, workdir, quiet=quiet)
         logs[f"w={w:g}"] = log
         last = log.t > log.t[-1] - 3.0
         first = (log.t >= SWITCH_T) & (log.t < SWITCH_T + 3.0)
@@ -146,7 +147,7 @@ def contact_over_weights(backend: str, workdir: Path) -> Study:
     return Study("Contact with the rigid table over w", figs, logs)
 
 
-def compliance_misestimation(backend: str, workdir: Path) -> Study:
+def compliance_misestimation(backend: str, workdir: Path, quiet: bool = True) -> Study:
     """A foam pad (k = 2000 N/m, 2 cm above the table); the spec's environment compliance set
     to factor × the pad's 1/k. With τ_h,d constant (no feed-forward) eq. 22 against the real
     springs makes the force error decay with time constant 𝔆_true / (K_p 𝔆_model):
@@ -159,8 +160,12 @@ def compliance_misestimation(backend: str, workdir: Path) -> Study:
     for factor in COMPLIANCE_FACTORS:
         comp = np.zeros((6, 6))
         comp[2, 2] = factor * c_env  # vertical, in the cylinder frame (aligned with the world)
-        sc = replace(_contact_scenario(1.0, SWITCH_T + 6.0, PAD.z - 0.5), pads=(PAD,))
-        log = _run(model, sc, backend, workdir, compliance=comp)
+        sc = replace(
+            _contact_scenario(1.0, SWITCH_T + 6.0, PAD.z - 0.5),
+            title=f"compliance x {factor:g}",
+            environment=Environment(pads=(PAD,)),
+        )
+        log = _run(model, sc, backend, workdir, compliance=comp, quiet=quiet)
         logs[f"x{factor:g}"] = log
         after = log.t >= SWITCH_T
         force = -log.f_applied[after, 2]  # what the robot exerts on the pad, along +h
@@ -207,11 +212,11 @@ def compliance_misestimation(backend: str, workdir: Path) -> Study:
     )
 
 
-def all_studies(backend: str, workdir: Path) -> list[Study]:
+def all_studies(backend: str, workdir: Path, quiet: bool = False) -> list[Study]:
     return [
-        free_space_force(backend, workdir),
-        contact_over_weights(backend, workdir),
-        compliance_misestimation(backend, workdir),
+        free_space_force(backend, workdir, quiet),
+        contact_over_weights(backend, workdir, quiet),
+        compliance_misestimation(backend, workdir, quiet),
     ]
 
 

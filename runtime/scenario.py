@@ -1,202 +1,405 @@
-"""Experiment scenarios as data: ``specs/experiments/expN.yaml``.
+"""Scenarios as data: what a simulated run does to a spec's controller and what it measures.
 
-A scenario names the spec and its mode overrides, the sensing, the duration, set-point moves
-(trapezoidal velocity profiles of y_d or of τ_y,d), run-time weight switches, human pushes, a
-spring hand, and the time windows in which the report measures things.
+A scenario is one YAML file (the format: ``docs/scenarios.md``; the reader:
+:mod:`runtime.scenario_read`), written against the spec's own outputs as the signal table
+labels them (``cyl.h``, or ``h`` where that is unique; ``posture.joint:wrist_3_joint``). It
+names the spec it is written for, mode overrides, the sensing, the duration, set-point and force
+profiles per output (hold, trapezoidal move, a CSV time series), pushes and spring hands at the
+tool, weight switches over time, measurement faults, the environment (which of the spec's
+objects are contact surfaces, their friction, the true-vs-modelled compliance scale, soft pads),
+named windows, and the metrics with their windows and bounds.
+
+This module holds the format's data model and the binding of its names to one model
+(:func:`bind`: every output, joint and object a scenario names, each a located error if the
+model has none); nothing here imports MuJoCo.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from itasc_spec.errors import SpecError
-from itasc_spec.spec.reader import Mapping, as_float, as_list, as_str, as_vector
-from itasc_spec.spec.yaml_source import Node, read_yaml
-from runtime.profiles import Push, SoftPad, SpringHand
+from itasc_spec.errors import Location, SpecError
+from itasc_spec.model import Model
+from itasc_spec.model.layout import rows_of
+from itasc_spec.spec.schema import Spec
+from runtime.profiles import Push, Series, SoftPad, SpringHand, Step, Trapezoid
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "specs" / "experiments"
+EXAMPLE_SCENARIOS = Path(__file__).resolve().parents[1] / "specs" / "examples" / "scenarios"
 SENSING = ("estimated", "true")
+MEASURED = ("q", "tau_ext")  # the signal table's measured inputs, which faults corrupt
+FAULT_KINDS = ("nan", "hold", "zero", "offset", "delay")
+SOURCES = ("controller", "contact", "applied", "external")
+NOWHERE = Location("<scenario>")  # where a scenario built in code says things are
+STATS = ("max", "mean", "rms")
 
 
 @dataclass(frozen=True)
-class Move:
-    """A trapezoidal move of an output's set-point: position (y_d) or force (τ_y,d)."""
+class Ref:
+    """An output as a scenario names it (a label of the signal table or a unique short name),
+    and where."""
 
-    output: str
-    kind: str  # "position" or "force"
+    name: str
+    loc: Location = NOWHERE
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of a profile: ``hold`` (a step to ``value`` at ``start``), ``move`` (a
+    trapezoidal move to ``value`` in ``duration`` s from ``start``) or ``series`` (a CSV time
+    series, ``times``/``values``)."""
+
+    kind: str
     start: float
-    duration: float
-    to: float
+    value: float = math.nan
+    duration: float = 0.0
+    accel: float = 0.25
+    times: tuple[float, ...] = ()
+    values: tuple[float, ...] = ()
+    loc: Location = NOWHERE
+
+    @property
+    def end(self) -> float:
+        return self.times[-1] if self.kind == "series" else self.start + self.duration
+
+    def piece(self, previous: float) -> Trapezoid | Step | Series:
+        """The generator of :mod:`runtime.profiles`, starting from ``previous``."""
+        if self.kind == "hold":
+            return Step(self.start, self.value)
+        if self.kind == "move":
+            return Trapezoid(self.start, self.duration, previous, self.value, self.accel)
+        return Series(self.times, self.values)
+
+    @property
+    def last(self) -> float:
+        return self.values[-1] if self.kind == "series" else self.value
+
+
+@dataclass(frozen=True)
+class Profile:
+    """The set-point (y_d) or force set-point (τ_y,d) of one output over time."""
+
+    output: Ref
+    segments: tuple[Segment, ...]
 
 
 @dataclass(frozen=True)
 class Switch:
-    """At time ``t``, set output's mode weight w (a run-time parameter)."""
+    """At ``at`` s, output's mode weight w becomes ``weight`` (a run-time parameter)."""
 
-    t: float
-    output: str
+    at: float
+    output: Ref
     weight: float
+    loc: Location = NOWHERE
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A measurement fault from ``start`` to ``stop`` s on a measured input (q or tau_ext), on
+    ``joints`` (None: all): ``nan`` (the value is NaN), ``hold`` (a stale sensor: the last value
+    before the fault repeats), ``zero``, ``offset`` (``value`` added: a spike), ``delay`` (the
+    value of ``steps`` periods before)."""
+
+    signal: str
+    kind: str
+    start: float
+    stop: float
+    joints: tuple[str, ...] | None = None
+    value: tuple[float, ...] = ()
+    steps: int = 0
+    loc: Location = NOWHERE
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A spec object that is a contact surface in the simulated world, with its friction and the
+    scale of its true compliance against the one the spec models (Sec. V's mis-estimation)."""
+
+    object: str
+    friction: float = 1.0
+    compliance_scale: float = 1.0
+    loc: Location = NOWHERE
+
+
+@dataclass(frozen=True)
+class Environment:
+    """What the plant puts around the robot besides its own model's world (``make_plant``)."""
+
+    surfaces: tuple[Surface, ...] = ()
+    pads: tuple[SoftPad, ...] = ()
+
+
+@dataclass(frozen=True)
+class Bound:
+    """An acceptance rule for a metric: ``below``/``above`` a number (in the metric's unit),
+    ``between`` two, or ``relative`` (within this fraction of the prediction)."""
+
+    below: float | None = None
+    above: float | None = None
+    relative: float | None = None
+
+    def met(self, measured: float, predicted: float | None) -> bool:
+        if math.isnan(measured):
+            return False
+        ok = True
+        if self.below is not None:
+            ok &= measured < self.below
+        if self.above is not None:
+            ok &= measured > self.above
+        if self.relative is not None:
+            ok &= predicted is not None and abs(measured - predicted) <= self.relative * abs(
+                predicted
+            )
+        return bool(ok)
+
+    def text(self, unit: str) -> str:
+        unit = f" {unit}" if unit else ""
+        parts = []
+        if self.above is not None and self.below is not None:
+            parts.append(f"in ({self.above:g}, {self.below:g}){unit}")
+        elif self.below is not None:
+            parts.append(f"< {self.below:g}{unit}")
+        elif self.above is not None:
+            parts.append(f"> {self.above:g}{unit}")
+        if self.relative is not None:
+            parts.append(f"within {self.relative:.0%} of prediction")
+        return ", ".join(parts)
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One figure a run reports: its kind (:data:`runtime.metrics.KINDS`), what it is taken of,
+    its window, its bound (None: reported only)."""
+
+    kind: str
+    name: str
+    output: Ref | None = None
+    task: str | None = None
+    window: tuple[float, float] | None = None  # None: the whole run
+    window_name: str | None = None
+    stat: str = "max"
+    unit: str | None = None
+    source: str = "controller"
+    bound: Bound | None = None
+    target: float | None = None
+    note: str = ""
+    since: float | None = None
+    tolerance: float | None = None
+    along: bool = False
+    loc: Location = NOWHERE
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """The scenario's row of the paper's Table I (``reproduce``)."""
+
+    experiment: int
+    position: str = ""
+    impedance: str = ""
+    force: str = ""
+    situation: str = ""
 
 
 @dataclass(frozen=True)
 class Scenario:
-    number: int
     title: str
     spec: Path
-    modes: dict[str, str]
-    sensing: str
     duration: float
-    moves: tuple[Move, ...] = ()
-    initial_force: dict[str, float] = field(default_factory=dict)
+    name: str = "scenario"
+    modes: dict[str, str] = field(default_factory=dict)  # output → mode, as written
+    mode_locs: dict[str, Location] = field(default_factory=dict)  # where each is written
+    sensing: str = "estimated"
+    setpoints: tuple[Profile, ...] = ()
+    forces: tuple[Profile, ...] = ()
     switches: tuple[Switch, ...] = ()
     pushes: tuple[Push, ...] = ()
     hands: tuple[SpringHand, ...] = ()
-    pads: tuple[SoftPad, ...] = ()
+    faults: tuple[Fault, ...] = ()
+    environment: Environment = field(default_factory=Environment)
     windows: dict[str, tuple[float, float]] = field(default_factory=dict)
+    metrics: tuple[Metric, ...] = ()
+    table_i: TableRow | None = None
+    variants: tuple[str, ...] = ()  # sensings `reproduce` also runs
     source: str = ""
+    spec_loc: Location = NOWHERE
+
+    @property
+    def number(self) -> int | None:
+        return None if self.table_i is None else self.table_i.experiment
+
+    def mode_refs(self) -> list[tuple[Ref, str]]:
+        return [(Ref(k, self.mode_locs.get(k, self.spec_loc)), v) for k, v in self.modes.items()]
 
     def shortened(self, duration: float) -> Scenario:
-        """The same scenario cut at ``duration`` s (for tests)."""
-        from dataclasses import replace
-
+        """The same scenario cut at ``duration`` s (for tests and quick looks)."""
         return replace(self, duration=min(duration, self.duration))
+
+    def with_sensing(self, sensing: str) -> Scenario:
+        return replace(self, sensing=sensing)
+
+    def refs(self) -> Iterator[Ref]:
+        """Every output the scenario names."""
+        yield from (ref for ref, _ in self.mode_refs())
+        yield from (p.output for p in (*self.setpoints, *self.forces))
+        yield from (s.output for s in self.switches)
+        yield from (m.output for m in self.metrics if m.output is not None)
+
+
+def row_labels(spec: Spec) -> list[tuple[str, str]]:
+    """(label, short name) of every output, in the signal table's order (``cyl.h``, ``h``)."""
+    return [(f"{t.name}.{o.name}", o.name) for t in spec.tasks for o in t.outputs]
+
+
+def output_index(spec: Spec, ref: Ref) -> int:
+    """The row of the output ``ref`` names: its label, or its short name if no other output
+    has it; a SpecError at ``ref`` naming the valid labels otherwise."""
+    labels = row_labels(spec)
+    for i, (label, _) in enumerate(labels):
+        if ref.name == label:
+            return i
+    short = [i for i, (_, name) in enumerate(labels) if name == ref.name]
+    if len(short) == 1:
+        return short[0]
+    valid = ", ".join(label for label, _ in labels)
+    if short:
+        raise SpecError(ref.loc, ref.name, "names outputs of several tasks", valid)
+    raise SpecError(ref.loc, ref.name, f"names no output of spec '{spec.name}'", valid)
+
+
+def bind(scenario: Scenario, spec: Spec) -> None:
+    """Every name the scenario uses exists in ``spec`` (outputs, joints, objects, tasks), else
+    the located SpecError of the first that does not; the spec's mode overrides are checked
+    separately by the spec's loader."""
+    for ref in scenario.refs():
+        output_index(spec, ref)
+    for what, refs in (
+        ("modes", [ref for ref, _ in scenario.mode_refs()]),
+        ("setpoints", [p.output for p in scenario.setpoints]),
+        ("forces", [p.output for p in scenario.forces]),
+    ):
+        seen: dict[int, str] = {}
+        for ref in refs:
+            i = output_index(spec, ref)
+            if i in seen:
+                raise SpecError(
+                    ref.loc,
+                    f"{what}.{ref.name}",
+                    f"the same output as '{seen[i]}'",
+                    "each output once",
+                )
+            seen[i] = ref.name
+    linear = [r.linear for r in rows_of(spec)]
+    for m in scenario.metrics:
+        if m.output is None or m.unit is None:
+            continue
+        ok = ("m", "mm") if linear[output_index(spec, m.output)] else ("rad", "deg")
+        if m.unit not in ok:
+            raise SpecError(
+                m.loc, "unit", f"'{m.unit}' is not a unit of {m.output.name}", ", ".join(ok)
+            )
+    joints = [j.name for j in spec.robot.joints]
+    for fault in scenario.faults:
+        for j in fault.joints or ():
+            if j not in joints:
+                raise SpecError(
+                    fault.loc, f"joint '{j}'", "not a joint of the robot chain", ", ".join(joints)
+                )
+        if fault.value and len(fault.value) not in (1, len(fault.joints or joints)):
+            n = len(fault.joints or joints)
+            raise SpecError(
+                fault.loc,
+                "value",
+                f"{len(fault.value)} numbers for {n} joints",
+                f"one number, or {n}",
+            )
+    objects = [o.name for o in spec.objects]
+    for s in scenario.environment.surfaces:
+        if s.object not in objects:
+            raise SpecError(
+                s.loc,
+                "object",
+                f"'{s.object}' is no object of spec '{spec.name}'",
+                ", ".join(objects) or "(the spec has no objects)",
+            )
+    tasks = [t.name for t in spec.loop_tasks]
+    for m in scenario.metrics:
+        if m.task is not None and m.task not in tasks:
+            raise SpecError(
+                m.loc,
+                "task",
+                f"'{m.task}' is no task of spec '{spec.name}' with a VKC",
+                ", ".join(tasks),
+            )
+
+
+def check_spec_matches(scenario: Scenario, spec_name: str, spec_path: Path) -> None:
+    """A scenario is written for one spec (its ``spec:``, compared by the spec's ``name``): run
+    on a spec of another name, a located error at the scenario's ``spec`` key."""
+    from itasc_spec.spec.yaml_source import read_yaml
+
+    root, _ = read_yaml(scenario.spec)
+    own = root.value.get("name") if isinstance(root.value, dict) else None
+    own_name = getattr(own, "value", None)
+    if own_name != spec_name:
+        raise SpecError(
+            scenario.spec_loc,
+            "spec",
+            f"this scenario is written for spec '{own_name}' ({scenario.spec}), not for "
+            f"'{spec_name}' ({spec_path})",
+            f"a scenario whose spec: names a spec called '{spec_name}'",
+        )
+
+
+def model_for(
+    scenario: Scenario, spec: Path | None = None, modes: dict[str, str] | None = None
+) -> Model:
+    """The model a scenario runs on: ``spec`` (default: the scenario's own) with the scenario's
+    mode overrides, then ``modes`` (the command line's, which win), every name checked first."""
+    import itasc_spec
+    from itasc_spec.spec import load_spec
+
+    path = scenario.spec if spec is None else Path(spec)
+    plain = load_spec(path)
+    if spec is not None:
+        check_spec_matches(scenario, plain.name, path)
+    bind(scenario, plain)
+    _check_modes(scenario)
+    overrides = _full_labels(scenario.mode_refs(), plain)
+    given = [(Ref(k, Location("<command line>")), v) for k, v in (modes or {}).items()]
+    overrides.update(_full_labels(given, plain))
+    return itasc_spec.load(path, overrides)
+
+
+def _full_labels(refs: list[tuple[Ref, str]], spec: Spec) -> dict[str, str]:
+    labels = row_labels(spec)
+    return {labels[output_index(spec, ref)][0]: mode for ref, mode in refs}
+
+
+def _check_modes(scenario: Scenario) -> None:
+    from itasc_spec.spec.modes import MODES, parse_mode
+
+    for ref, mode in scenario.mode_refs():
+        try:
+            parse_mode(mode)
+        except ValueError as exc:
+            raise SpecError(
+                ref.loc,
+                f"modes.{ref.name}",
+                str(exc).split("; valid")[0],
+                f"{MODES}, impedance:W with 0 < W < 1",
+            ) from None
 
 
 def scenario_path(number: int) -> Path:
+    """Table I's experiment ``number``: ``specs/experiments/expN.yaml``."""
     return EXPERIMENTS / f"exp{number}.yaml"
 
 
-def load_scenario(path: Path) -> Scenario:
-    root, _ = read_yaml(path)
-    m = Mapping(
-        root,
-        "",
-        (
-            "experiment",
-            "title",
-            "spec",
-            "modes",
-            "sensing",
-            "duration",
-            "moves",
-            "initial_force",
-            "switches",
-            "pushes",
-            "hands",
-            "pads",
-            "windows",
-        ),
-    )
-    number_node = m.require("experiment", "an experiment number 1-6")
-    number = int(as_float(number_node, "experiment"))
-    spec_node = m.require("spec", "a path to a task spec, relative to this file")
-    spec = (path.parent / as_str(spec_node, "spec")).resolve()
-    if not spec.is_file():
-        raise SpecError(spec_node.loc, "spec", f"no such file {spec}", "a path to a task spec")
-    modes: dict[str, str] = {}
-    if (node := m.get("modes")) is not None:
-        mm = Mapping(node, "modes", tuple(node.value) if isinstance(node.value, dict) else ())
-        modes = {k: as_str(v, f"modes.{k}") for k, v in mm.node.value.items()}
-    sensing = "estimated"
-    if (node := m.get("sensing")) is not None:
-        sensing = as_str(node, "sensing")
-        if sensing not in SENSING:
-            raise SpecError(node.loc, "sensing", f"unknown sensing '{sensing}'", ", ".join(SENSING))
-    duration = as_float(m.require("duration", "seconds"), "duration")
-    moves = tuple(_move(n, f"moves[{i}]") for i, n in enumerate(_items(m, "moves")))
-    initial: dict[str, float] = {}
-    if (node := m.get("initial_force")) is not None:
-        im = Mapping(
-            node, "initial_force", tuple(node.value) if isinstance(node.value, dict) else ()
-        )
-        initial = {k: as_float(v, f"initial_force.{k}") for k, v in im.node.value.items()}
-    switches = tuple(_switch(n, f"switches[{i}]") for i, n in enumerate(_items(m, "switches")))
-    pushes = tuple(_push(n, f"pushes[{i}]") for i, n in enumerate(_items(m, "pushes")))
-    hands = tuple(_hand(n, f"hands[{i}]") for i, n in enumerate(_items(m, "hands")))
-    windows: dict[str, tuple[float, float]] = {}
-    if (node := m.get("windows")) is not None:
-        wm = Mapping(node, "windows", tuple(node.value) if isinstance(node.value, dict) else ())
-        for k, v in wm.node.value.items():
-            a, b = as_vector(v, f"windows.{k}", 2)
-            windows[k] = (a, b)
-    title_node = m.get("title")
-    title = f"experiment {number}" if title_node is None else as_str(title_node, "title")
-    pads = tuple(_pad(n, f"pads[{i}]") for i, n in enumerate(_items(m, "pads")))
-    return Scenario(
-        number=number,
-        title=title,
-        spec=spec,
-        modes=modes,
-        sensing=sensing,
-        duration=duration,
-        moves=moves,
-        initial_force=initial,
-        switches=switches,
-        pushes=pushes,
-        hands=hands,
-        pads=pads,
-        windows=windows,
-        source=str(path),
-    )
+def load_scenario(path: str | Path) -> Scenario:
+    """The scenario of the file ``path`` (:func:`runtime.scenario_read.load_scenario`)."""
+    from runtime.scenario_read import load_scenario as read
 
-
-def _items(m: Mapping, key: str) -> list[Node]:
-    node = m.get(key)
-    return [] if node is None else as_list(node, key, "a list")
-
-
-def _move(node: Node, key: str) -> Move:
-    m = Mapping(node, key, ("output", "kind", "start", "duration", "to"))
-    kind = as_str(m.require("kind", "position, force"), f"{key}.kind")
-    if kind not in ("position", "force"):
-        raise SpecError(node.loc, f"{key}.kind", f"unknown kind '{kind}'", "position, force")
-    return Move(
-        as_str(m.require("output", "an output name"), f"{key}.output"),
-        kind,
-        as_float(m.require("start", "s"), f"{key}.start"),
-        as_float(m.require("duration", "s"), f"{key}.duration"),
-        as_float(m.require("to", "a value"), f"{key}.to"),
-    )
-
-
-def _switch(node: Node, key: str) -> Switch:
-    m = Mapping(node, key, ("t", "output", "weight"))
-    return Switch(
-        as_float(m.require("t", "s"), f"{key}.t"),
-        as_str(m.require("output", "an output name"), f"{key}.output"),
-        as_float(m.require("weight", "w in [0, 1]"), f"{key}.weight"),
-    )
-
-
-def _push(node: Node, key: str) -> Push:
-    m = Mapping(node, key, ("start", "ramp", "hold", "release", "force"))
-    f = as_vector(m.require("force", "[fx, fy, fz] in N, world"), f"{key}.force", 3)
-    return Push(
-        as_float(m.require("start", "s"), f"{key}.start"),
-        as_float(m.require("ramp", "s"), f"{key}.ramp"),
-        as_float(m.require("hold", "s"), f"{key}.hold"),
-        as_float(m.require("release", "s"), f"{key}.release"),
-        (f[0], f[1], f[2]),
-    )
-
-
-def _hand(node: Node, key: str) -> SpringHand:
-    m = Mapping(node, key, ("start", "stop", "velocity", "stiffness", "damping"))
-    v = as_vector(m.require("velocity", "[vx, vy, vz] m/s"), f"{key}.velocity", 3)
-    return SpringHand(
-        as_float(m.require("start", "s"), f"{key}.start"),
-        as_float(m.require("stop", "s"), f"{key}.stop"),
-        (v[0], v[1], v[2]),
-        as_float(m.require("stiffness", "N/m"), f"{key}.stiffness"),
-        as_float(m.require("damping", "N·s/m"), f"{key}.damping"),
-    )
-
-
-def _pad(node: Node, key: str) -> SoftPad:
-    m = Mapping(node, key, ("z", "stiffness", "damping"))
-    return SoftPad(
-        as_float(m.require("z", "height of the surface [m]"), f"{key}.z"),
-        as_float(m.require("stiffness", "N/m"), f"{key}.stiffness"),
-        as_float(m.require("damping", "N·s/m"), f"{key}.damping"),
-    )
+    return read(path)

@@ -49,7 +49,7 @@ def reference_run(
     damping = joint_damping(plant, q0, stiffness)
     w = np.asarray(params["w"], dtype=float).copy()
     controller.set_parameters({"w": w})
-    switches = sorted(scenario.switches, key=lambda s: s.t)
+    switches = sorted(scenario.switches, key=lambda s: s.at)
     next_switch = 0
     task0 = model.spec.tasks[0]
     coord_rows = [
@@ -65,14 +65,15 @@ def reference_run(
         status=z(steps, dtype=np.int32), closure_residual=z(steps), tool=z((steps, 3)),
         f_applied=z((steps, 3)), f_feature=z((steps, m)), f_contact=z((steps, 3)),
         C_y=z((steps, m, m)), row_names=tuple(r.name for r in model.rows),
+        chi_f=z((steps, 6 * model.n_tasks)), f_contact_feature=z((steps, m)),
     )  # fmt: skip
     tau_ext = np.zeros(n)
     anchors: dict[int, np.ndarray] = {}
     for k in range(steps):
         t = k * plant.dt
-        while next_switch < len(switches) and t >= switches[next_switch].t:
+        while next_switch < len(switches) and t >= switches[next_switch].at:
             sw = switches[next_switch]
-            w[row_index(model, sw.output)] = sw.weight
+            w[row_index(model, sw.output.name)] = sw.weight
             controller.set_parameters({"w": w})
             next_switch += 1
         tool_pose = plant.tool_pose()
@@ -85,7 +86,7 @@ def reference_run(
                 anchors[h] = tool_pose[:3, 3].copy()
             if h in anchors:
                 force += hand.force(t, anchors[h], tool_pose[:3, 3], tool_vel)
-        for pad in scenario.pads:
+        for pad in scenario.environment.pads:
             force += pad.force(tool_pose[:3, 3], tool_vel)
         plant.set_external_wrench(force)
         y_d, y_d_dot, tau_d, tau_d_dot = setpoints(t)
@@ -113,7 +114,11 @@ def reference_run(
         for c, r in coord_rows:
             log.f_feature[k, r] = f_feat[c]
         log.f_contact[k] = plant.contact_force_world()
+        f_cf = j_vkc.T @ np.concatenate([tool_pose[:3, :3].T @ log.f_contact[k], np.zeros(3)])
+        for c, r in coord_rows:
+            log.f_contact_feature[k, r] = f_cf[c]
         log.C_y[k] = out["C_y"]
+        log.chi_f[k] = out["chi_f"]
     return log
 
 
@@ -132,7 +137,7 @@ def _assert_same_log(fast: RunLog, slow: RunLog) -> None:
     for key, value in slow.arrays().items():
         got = fast.arrays()[key]
         assert got.shape == value.shape, key
-        if key == "row_names":
+        if value.dtype.kind in "US":  # row names, labels
             assert list(got) == list(value)
             continue
         scale = max(1.0, float(np.abs(value).max()))

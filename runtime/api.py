@@ -1,0 +1,124 @@
+"""The runtime's Python API: run a scenario on a spec's generated controller and get its log.
+
+``runtime.simulate(spec_or_model, scenario, backend="c") -> RunLog``: the model (a spec's path or
+a :class:`~itasc_spec.model.Model`) with the scenario's mode overrides, its controller built by
+the backend (cached by spec hash in ``generated/_build``), the plant for its robot and the
+scenario's environment, the closed loop, and the scenario's metrics on the log
+(``log.figures``, ``log.passed``); ``log.plot(folder)`` draws it, ``log.save(path)`` keeps it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from itasc_spec.errors import SpecError
+from itasc_spec.model import Model
+from runtime.backends import make_controller
+from runtime.loop import RunLog, run
+from runtime.metrics import figures
+from runtime.plant import LwrPlant
+from runtime.scenario import Scenario, model_for
+from runtime.scenario_read import load_scenario
+
+BUILD_CACHE = Path("generated") / "_build"  # backends' builds, by spec hash (relative to cwd)
+
+
+def scenario_of(scenario: Scenario | str | Path) -> Scenario:
+    return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+
+
+def prepare(
+    spec_or_model: Model | str | Path | None,
+    scenario: Scenario | str | Path,
+    modes: dict[str, str] | None = None,
+    duration: float | None = None,
+    sensing: str | None = None,
+) -> tuple[Model, Scenario]:
+    """The scenario (cut at ``duration``, with ``sensing``) and the model it runs on, every name
+    it uses checked against the spec (located errors) before anything runs or is written."""
+    sc = scenario_of(scenario)
+    if sensing is not None:
+        sc = sc.with_sensing(sensing)
+    if duration is not None:
+        sc = sc.shortened(duration)
+    if isinstance(spec_or_model, Model):
+        model = spec_or_model
+        if sc.modes or modes:  # the scenario's modes are the model's spec reloaded with them
+            spec = model.spec
+            earlier = dict(o.split("=", 1) for o in spec.overrides)
+            model = model_for(sc, Path(spec.source), {**earlier, **(modes or {})})
+        else:
+            model_for_check(sc, model)
+    else:
+        model = model_for(sc, None if spec_or_model is None else Path(spec_or_model), modes)
+    model.require_regular_vkc()  # before anything is written: the start-up closure would stop
+    return model, sc
+
+
+def model_for_check(sc: Scenario, model: Model) -> None:
+    from runtime.scenario import bind, check_spec_matches
+
+    check_spec_matches(sc, model.spec.name, Path(model.spec.source))
+    bind(sc, model.spec)
+
+
+def make_plant_for(model: Model, sc: Scenario) -> LwrPlant:
+    """The simulated robot of ``model`` in the scenario's environment."""
+    robot = model.spec.robot
+    if robot.urdf_name != "lwr" or robot.tip != "lwr_link_ee":
+        raise SpecError(
+            robot.loc,
+            "robot",
+            "the simulated plant is the KUKA LWR 4+",
+            "urdf: lwr, tip: lwr_link_ee",
+        )
+    for surface in sc.environment.surfaces:
+        raise SpecError(
+            surface.loc,
+            "environment.surfaces",
+            "contact surfaces from the spec's objects need the URDF plant",
+            "the LWR's own table (no surfaces)",
+        )
+    return LwrPlant.for_robot(robot)
+
+
+def simulate(
+    spec_or_model: Model | str | Path | None,
+    scenario: Scenario | str | Path,
+    backend: str = "c",
+    *,
+    duration: float | None = None,
+    sensing: str | None = None,
+    modes: dict[str, str] | None = None,
+    workdir: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    observer: Callable[..., None] | None = None,
+) -> RunLog:
+    """Run ``scenario`` (a file or a :class:`Scenario`) on the controller the ``backend``
+    generates for ``spec_or_model`` (None: the spec the scenario names) and return its log,
+    with the scenario's metrics in ``log.figures``. A bad scenario or spec raises the located
+    :class:`~itasc_spec.errors.SpecError`; a bound that is not met is in the figures, not
+    raised (``log.passed``)."""
+    model, sc = prepare(spec_or_model, scenario, modes, duration, sensing)
+    return run_prepared(model, sc, backend, workdir, progress, observer)
+
+
+def run_prepared(
+    model: Model,
+    sc: Scenario,
+    backend: str,
+    workdir: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    observer: Callable[..., None] | None = None,
+    plant: LwrPlant | None = None,
+) -> RunLog:
+    plant = plant or make_plant_for(model, sc)
+    controller = make_controller(model, backend, Path(workdir or BUILD_CACHE))
+    start = time.perf_counter()
+    log = run(model, sc, controller, plant, progress=progress, observer=observer)
+    log.wall_time = time.perf_counter() - start
+    log.model, log.scenario, log.backend = model, sc, backend
+    log.figures = figures(log, model, sc)
+    return log

@@ -1,0 +1,57 @@
+"""Measurement faults of a scenario (:class:`runtime.scenario.Fault`) applied to what the
+controller is given: the plant's joints and external torques stay true, the controller's ``q``
+and ``tau_ext`` of the faulty steps are corrupted (NaN, a stale value, zero, an offset, a delay).
+Issue 12's fault scenarios are written with these; the status rules say what the controller
+does with them."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from itasc_spec.model import Model
+from runtime.scenario import Fault, Scenario
+
+
+class FaultInjector:
+    """Per step, the faults active at it; :meth:`apply` corrupts that step's inputs in place."""
+
+    def __init__(self, model: Model, scenario: Scenario, t: np.ndarray) -> None:
+        joints = [j.name for j in model.spec.robot.joints]
+        self.n = len(joints)
+        self.faults: list[tuple[Fault, np.ndarray, int]] = []  # fault, joint indices, first step
+        steps = t.size
+        active = np.zeros(steps, dtype=bool)
+        self._at: dict[int, list[int]] = {}
+        for f in scenario.faults:
+            idx = np.array([joints.index(j) for j in f.joints or joints], dtype=int)
+            on = np.flatnonzero((t >= f.start) & (t < f.stop))
+            if on.size == 0:
+                continue
+            self.faults.append((f, idx, int(on[0])))
+            for k in on.tolist():
+                self._at.setdefault(k, []).append(len(self.faults) - 1)
+            active[on] = True
+        self.active: list[bool] = active.tolist()
+        self.any = bool(self.faults)
+        self.raw = {"q": np.zeros((steps, self.n)), "tau_ext": np.zeros((steps, self.n))}
+
+    def record(self, k: int, q: np.ndarray, tau_ext: np.ndarray) -> None:
+        """The true values of step ``k``, before any fault (for ``delay``)."""
+        self.raw["q"][k] = q
+        self.raw["tau_ext"][k] = tau_ext
+
+    def apply(self, k: int, given: dict[str, np.ndarray]) -> None:
+        """Corrupt row ``k`` of ``given`` (``q``, ``tau_ext``: the controller's input rows)."""
+        for i in self._at.get(k, ()):
+            f, idx, first = self.faults[i]
+            row = given[f.signal]
+            if f.kind == "nan":
+                row[k, idx] = np.nan
+            elif f.kind == "zero":
+                row[k, idx] = 0.0
+            elif f.kind == "offset":
+                row[k, idx] += np.asarray(f.value, dtype=float)
+            elif f.kind == "hold":  # the last value given before the fault, repeated
+                row[k, idx] = row[first - 1, idx] if first > 0 else self.raw[f.signal][0, idx]
+            elif f.kind == "delay":
+                row[k, idx] = self.raw[f.signal][max(k - f.steps, 0), idx]
