@@ -13,12 +13,11 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from itasc_spec.errors import SpecError
 from itasc_spec.model import Model
 from runtime.backends import make_controller
 from runtime.loop import RunLog, run
 from runtime.metrics import figures
-from runtime.plant import LwrPlant
+from runtime.plant import Plant, make_plant
 from runtime.scenario import Scenario, model_for
 from runtime.scenario_read import load_scenario
 
@@ -64,24 +63,16 @@ def model_for_check(sc: Scenario, model: Model) -> None:
     bind(sc, model.spec)
 
 
-def make_plant_for(model: Model, sc: Scenario) -> LwrPlant:
-    """The simulated robot of ``model`` in the scenario's environment."""
-    robot = model.spec.robot
-    if robot.urdf_name != "lwr" or robot.tip != "lwr_link_ee":
-        raise SpecError(
-            robot.loc,
-            "robot",
-            "the simulated plant is the KUKA LWR 4+",
-            "urdf: lwr, tip: lwr_link_ee",
-        )
-    for surface in sc.environment.surfaces:
-        raise SpecError(
-            surface.loc,
-            "environment.surfaces",
-            "contact surfaces from the spec's objects need the URDF plant",
-            "the LWR's own table (no surfaces)",
-        )
-    return LwrPlant.for_robot(robot)
+def make_plant_for(model: Model, sc: Scenario) -> Plant:
+    """The simulated robot of ``model`` in the scenario's environment, with its sensing (a bad
+    surface is a located error at its line of the scenario)."""
+    from runtime.environment import Surface
+
+    surfaces = [
+        Surface(s.object, s.shape, s.size, s.offset, s.friction, s.compliance_scale, s.loc, s.key)
+        for s in sc.environment.surfaces
+    ]
+    return make_plant(model, surfaces, sc.sensing)
 
 
 def simulate(
@@ -112,7 +103,7 @@ def run_prepared(
     workdir: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
     observer: Callable[..., None] | None = None,
-    plant: LwrPlant | None = None,
+    plant: Plant | None = None,
 ) -> RunLog:
     plant = plant or make_plant_for(model, sc)
     controller = make_controller(model, backend, Path(workdir or BUILD_CACHE))

@@ -11,8 +11,6 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from itasc_spec.errors import Location, SpecError
 from itasc_spec.spec.overrides import mode_overrides
 from runtime.api import BUILD_CACHE, make_plant_for, prepare, run_prepared
@@ -35,29 +33,29 @@ def simulate(
     render: bool = False,
     quiet: bool = False,
     label: str | None = None,
+    animate: bool = False,
 ) -> RunSummary:
-    """Run one scenario and write its log, figures and summary into ``out``."""
+    """Run one scenario and write its log, figures and summary (and, asked for, rendered frames
+    and an animation) into ``out``."""
     model, sc = prepare(spec, scenario, modes)
     plant = make_plant_for(model, sc)  # before anything is written
     progress = Progress(label or f"{sc.name} ({backend})", enabled=False if quiet else None)
     progress.note(f"building the {backend} controller")
     out.mkdir(parents=True, exist_ok=True)
     recorder = None
-    if render:
-        from runtime.render import FrameRecorder
+    if render or animate:
+        from runtime.render import recorders
 
-        times = list(np.linspace(0.0, sc.duration - 0.01, 4))
-        recorder = FrameRecorder(plant, times, out / "frames")
+        recorder = recorders(plant, out, sc.duration, render, animate)
+    pictures: list[Path] = []
     try:
         log = run_prepared(model, sc, backend, BUILD_CACHE, progress, recorder, plant)
     finally:
         progress.close()
         if recorder is not None:
-            recorder.close()
+            pictures = recorder.close()
     save_log(log, out / "log.npz")
-    images = plot_run(log, model, sc, out)
-    if recorder is not None:
-        images += recorder.paths
+    images = plot_run(log, model, sc, out) + pictures
     summary = RunSummary(sc, backend, log.figures, out, log.wall_time, images)
     write_summary(summary, model)
     return summary
@@ -126,7 +124,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("runs") / default
     spec = None if args.spec is None else Path(args.spec)
     summary = simulate(
-        spec, sc, args.backend, out, mode_overrides(args.mode), args.render, args.quiet
+        spec,
+        sc,
+        args.backend,
+        out,
+        mode_overrides(args.mode),
+        args.render,
+        args.quiet,
+        animate=args.animate,
     )
     for f in summary.figures:
         print(" | ".join(f.row()))

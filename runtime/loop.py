@@ -15,7 +15,7 @@ from itasc_spec.errors import ClosureError, Location
 from itasc_spec.model import Model
 from itasc_spec.model.status import Status
 from runtime.faults import FaultInjector
-from runtime.plant import LwrPlant
+from runtime.plant import Plant
 from runtime.profiles import Series, Step, Trapezoid
 from runtime.scenario import Profile, Ref, Scenario, output_index
 
@@ -113,7 +113,7 @@ def row_index(model: Model, name: str) -> int:
     return output_index(model.spec, Ref(name, Location(model.spec.source)))
 
 
-def joint_damping(plant: LwrPlant, q0: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+def joint_damping(plant: Plant, q0: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
     """D_ii = 2 ζ sqrt(K_ii M_ii) with M the joint-space inertia (rotor included) at q0."""
     d = mujoco.MjData(plant.model)
     d.qpos[: plant.n] = q0
@@ -193,9 +193,9 @@ def run(
     model: Model,
     scenario: Scenario,
     controller: Controller,
-    plant: LwrPlant,
+    plant: Plant,
     progress: Callable[[int, int], None] | None = None,
-    observer: Callable[[float, LwrPlant], None] | None = None,
+    observer: Callable[[float, Plant], None] | None = None,
 ) -> RunLog:
     """Simulate ``scenario`` with ``controller`` on ``plant``; returns the log.
 
@@ -349,7 +349,7 @@ def _features(
     return out
 
 
-def _contact_features(model: Model, batch: Batch, plant: LwrPlant, log: RunLog) -> np.ndarray:
+def _contact_features(model: Model, batch: Batch, plant: Plant, log: RunLog) -> np.ndarray:
     """The contact force on the arm as if it acted at the tool point (it does when the tool
     touches a surface), projected like the applied force; the tool's rotation at the start of
     each step with a contact, by forward kinematics of the plant's joints then."""

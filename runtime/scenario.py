@@ -24,7 +24,7 @@ from pathlib import Path
 from itasc_spec.errors import Location, SpecError
 from itasc_spec.model import Model
 from itasc_spec.model.layout import rows_of
-from itasc_spec.spec.schema import Spec
+from itasc_spec.spec.schema import Pose, Spec
 from runtime.profiles import Push, Series, SoftPad, SpringHand, Step, Trapezoid
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "specs" / "experiments"
@@ -115,13 +115,19 @@ class Fault:
 
 @dataclass(frozen=True)
 class Surface:
-    """A spec object that is a contact surface in the simulated world, with its friction and the
-    scale of its true compliance against the one the spec models (Sec. V's mis-estimation)."""
+    """A spec object that is a contact surface in the simulated world (what
+    :class:`runtime.environment.Surface` builds): its shape and size at the object's pose
+    (``offset`` further in the object frame), its friction, and the scale of its true compliance
+    against the one the spec models (Sec. V's mis-estimation: one number or six)."""
 
     object: str
+    shape: str = "plane"
+    size: tuple[float, ...] = ()
+    offset: Pose = field(default_factory=Pose)
     friction: float = 1.0
-    compliance_scale: float = 1.0
+    compliance_scale: float | tuple[float, ...] = 1.0
     loc: Location = NOWHERE
+    key: str = "environment.surfaces"
 
 
 @dataclass(frozen=True)

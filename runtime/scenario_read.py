@@ -12,8 +12,20 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from itasc_spec.errors import SpecError
-from itasc_spec.spec.reader import Mapping, as_float, as_int, as_list, as_str, as_vector, type_name
+from itasc_spec.spec.reader import (
+    Mapping,
+    as_float,
+    as_int,
+    as_list,
+    as_pose,
+    as_str,
+    as_vector,
+    type_name,
+)
+from itasc_spec.spec.schema import Pose
 from itasc_spec.spec.yaml_source import Node, read_yaml
 from runtime.profiles import Push, SoftPad, SpringHand
 from runtime.scenario import (
@@ -438,24 +450,7 @@ class _Reader:
         if node is None:
             return Environment()
         m = Mapping(node, "environment", ("surfaces", "pads"))
-        surfaces = []
-        for n, key in self._items("surfaces", m):
-            if isinstance(n.value, str):
-                surfaces.append(Surface(as_str(n, key), loc=n.loc))
-                continue
-            sm = Mapping(n, key, ("object", "friction", "compliance_scale"))
-            obj = as_str(sm.require("object", "an object of the spec"), f"{key}.object")
-            friction = (
-                1.0
-                if not sm.has("friction")
-                else self.positive(sm, "friction", key, "Coulomb coefficient", zero=True)
-            )
-            scale = (
-                1.0
-                if not sm.has("compliance_scale")
-                else self.positive(sm, "compliance_scale", key, "true compliance / the spec's")
-            )
-            surfaces.append(Surface(obj, friction, scale, n.loc))
+        surfaces = [self._surface(n, key) for n, key in self._items("surfaces", m)]
         pads = []
         for n, key in self._items("pads", m):
             pm = Mapping(n, key, ("z", "stiffness", "damping"))
@@ -468,6 +463,34 @@ class _Reader:
                 )
             )
         return Environment(tuple(surfaces), tuple(pads))
+
+    def _surface(self, node: Node, key: str) -> Surface:
+        """``OBJECT`` or ``{object, shape, size, offset, friction, compliance_scale}``; the
+        shape and size are checked against the object by the plant's builder."""
+        if isinstance(node.value, str):
+            return Surface(as_str(node, key), loc=node.loc, key=key)
+        keys = ("object", "shape", "size", "offset", "friction", "compliance_scale")
+        m = Mapping(node, key, keys)
+        obj = as_str(m.require("object", "an object of the spec"), f"{key}.object")
+        shape = "plane" if (n := m.get("shape")) is None else as_str(n, f"{key}.shape")
+        size: tuple[float, ...] = ()
+        if (n := m.get("size")) is not None:
+            items = n.value if isinstance(n.value, list) else [n]
+            size = tuple(as_float(x, f"{key}.size") for x in items)
+        offset = Pose() if (n := m.get("offset")) is None else as_pose(n, f"{key}.offset")
+        friction = 1.0
+        if m.has("friction"):
+            friction = self.positive(m, "friction", key, "Coulomb's coefficient", zero=True)
+        scale: float | tuple[float, ...] = 1.0
+        if (n := m.get("compliance_scale")) is not None:
+            valid = "true compliance / the spec's: one number > 0, or six (per direction)"
+            if isinstance(n.value, list):
+                scale = as_vector(n, f"{key}.compliance_scale", 6, valid)
+            else:
+                scale = as_float(n, f"{key}.compliance_scale", valid)
+            if min(np.atleast_1d(scale)) <= 0.0:
+                raise SpecError(n.loc, f"{key}.compliance_scale", f"{scale}", valid)
+        return Surface(obj, shape, size, offset, friction, scale, node.loc, key)
 
     def _table_i(self) -> TableRow | None:
         node = self.m.get("table_i")
