@@ -16,6 +16,7 @@ from itasc_spec.model import Model
 from itasc_spec.model.status import Status
 from runtime.faults import FaultInjector
 from runtime.plant import Plant
+from runtime.plant_model import TOOL_SITE
 from runtime.profiles import Series, Step, Trapezoid
 from runtime.scenario import Profile, Ref, Scenario, output_index
 
@@ -320,7 +321,42 @@ def run(
     q_true = faults.raw["q"] if faults.any else None
     log = _log(model, batch, t, w_log, tool, force, rot, f_contact, q_true)
     log.f_contact_feature = _contact_features(model, batch, plant, log)
+    joints = JointProjection(model, plant, log)
+    joints.add(log.f_feature, log.f_applied)
+    joints.add(log.f_contact_feature, log.f_contact)
     return log
+
+
+class JointProjection:
+    """A world force at the tool point as the generalised forces on the robot along the joint
+    outputs: J_pᵀ f at the joint (the tool point's translational Jacobian of the plant, at the
+    joints of the step's start)."""
+
+    def __init__(self, model: Model, plant: Plant, log: RunLog) -> None:
+        joints = [j.name for j in model.spec.robot.joints]
+        self.rows = [(joints.index(r.joint), r.index) for r in model.rows if r.joint is not None]
+        self.plant, self.q = plant, (log.q if log.q_true is None else log.q_true)
+
+    def add(self, features: np.ndarray, force: np.ndarray) -> None:
+        if not self.rows:
+            return
+        m, n = self.plant.model, self.plant.n
+        names = [m.site(i).name for i in range(m.nsite)]
+        site = (
+            names.index(TOOL_SITE)
+            if TOOL_SITE in names
+            else names.index(self.plant.arm.flange_site)
+        )
+        data = mujoco.MjData(m)
+        jacp = np.zeros((3, m.nv))
+        for k in np.flatnonzero(force.any(axis=1)).tolist():
+            data.qpos[:n] = self.q[k]
+            mujoco.mj_kinematics(m, data)
+            mujoco.mj_comPos(m, data)
+            mujoco.mj_jacSite(m, data, jacp, None, site)
+            tau = jacp[:, :n].T @ force[k]
+            for j, r in self.rows:
+                features[k, r] = tau[j]
 
 
 def _feature_rows(model: Model) -> list[tuple[int, int]]:

@@ -240,29 +240,32 @@ def static_displacement(r: _Run, mt: Metric) -> Figure:
 
 
 def stiffness(r: _Run, mt: Metric) -> Figure:
-    """(f + τ_y,d)/(y − y_d) against eq. 27's (1 − w)/(w 𝔆_y,ii): of the window's means, or
-    ``along`` it, the sample that departs most from its own prediction."""
+    """(f + τ_y,d)/(y − y_d) against eq. 27's (1 − w)/(w 𝔆_y,ii), of the window's means; or
+    ``along`` it, block by block (``every`` s, default 0.5 s: a contact's force is only right
+    on average), the block that departs most from its own prediction."""
     i, sel, log = r.row(mt), r.sel(mt), r.log
     unit = "N/m" if r.linear(i) else "N·m/rad"
     assert mt.output is not None
-    f = log.f_external[sel, i] + log.tau_y_d[sel, i]
-    if mt.along:
-        k = f / (log.y[sel, i] - log.y_d[sel, i])
-        w = log.w[sel, i]
-        pred = (1 - w) / (w * log.C_y[sel, i, i])
-        worst = int(np.argmax(np.abs(k / pred - 1.0))) if k.size else 0
-        name = f"stiffness along {mt.output.name} (eq. 27), the sample furthest from it"
-        return _judge(mt, name, float(k[worst]), float(pred[worst]), unit)
-    disp = (log.y[sel] - log.y_d[sel]).mean(0)
-    w_mean = log.w[sel, i].mean()
-    pred_k = (1 - w_mean) / (w_mean * log.C_y[sel, i, i].mean())
-    return _judge(
-        mt,
-        f"stiffness along {mt.output.name} (eq. 27)",
-        float(f.mean() / disp[i]),
-        float(pred_k),
-        unit,
-    )
+    if not mt.along:
+        f = log.f_external[sel, i] + log.tau_y_d[sel, i]
+        disp = (log.y[sel] - log.y_d[sel]).mean(0)
+        w_mean = log.w[sel, i].mean()
+        pred_k = (1 - w_mean) / (w_mean * log.C_y[sel, i, i].mean())
+        name = f"stiffness along {mt.output.name} (eq. 27)"
+        return _judge(mt, name, float(f.mean() / disp[i]), float(pred_k), unit)
+    dt = float(log.t[1] - log.t[0])
+    per = max(1, round((mt.every or 0.5) / dt))
+    idx = np.flatnonzero(sel)
+    blocks = [idx[k : k + per] for k in range(0, idx.size - per + 1, per)] or [idx]
+    k_meas, k_pred = [], []
+    for b in blocks:
+        f = float(np.mean(log.f_external[b, i] + log.tau_y_d[b, i]))
+        w = float(log.w[b, i].mean())
+        k_meas.append(f / float(np.mean(log.y[b, i] - log.y_d[b, i])))
+        k_pred.append((1 - w) / (w * float(log.C_y[b, i, i].mean())))
+    worst = int(np.argmax(np.abs(np.array(k_meas) / np.array(k_pred) - 1.0)))
+    name = f"stiffness along {mt.output.name} (eq. 27), the block furthest from it"
+    return _judge(mt, name, k_meas[worst], k_pred[worst], unit)
 
 
 def damper_velocity(r: _Run, mt: Metric) -> Figure:

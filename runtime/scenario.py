@@ -195,6 +195,7 @@ class Metric:
     since: float | None = None
     tolerance: float | None = None
     along: bool = False
+    every: float | None = None  # with along: the length [s] of the blocks measured one by one
     loc: Location = NOWHERE
 
 

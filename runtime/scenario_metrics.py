@@ -19,7 +19,7 @@ METRIC_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "force": (("output", "source", "stat", "target"), ("output",)),
     "force_error": (("output", "source", "stat", "target"), ("output",)),
     "static_displacement": (("output",), ("output", "window")),
-    "stiffness": (("output", "along"), ("output", "window")),
+    "stiffness": (("output", "along", "every"), ("output", "window")),
     "damper_velocity": (("output",), ("output", "window")),
     "time_constant": (("output",), ("output", "window")),
     "time_lag": (("output",), ("output", "window")),
@@ -111,6 +111,16 @@ def read_metric(r: Reader, node: Node, key: str, windows: dict[str, tuple[float,
             f"{since:g} s is outside the window {list(window)}",
             "a time inside the window",
         )
+    every = None
+    if m.has("every"):
+        every = r.positive(m, "every", key, "s, the length of the blocks along the window")
+        if not along:
+            raise SpecError(
+                m.key_loc("every"),
+                f"{key}.every",
+                "blocks without along: true",
+                "along: true, every: seconds",
+            )
     tolerance = None
     if m.has("tolerance"):
         tolerance = r.positive(m, "tolerance", key, "the metric's unit")
@@ -130,6 +140,7 @@ def read_metric(r: Reader, node: Node, key: str, windows: dict[str, tuple[float,
         since=since,
         tolerance=tolerance,
         along=along,
+        every=every,
         loc=node.loc,
     )
 

@@ -12,17 +12,18 @@ description: Panda pressing a flat pad down on a compliant table
 robot:
   urdf: example-robot-data:panda_description/urdf/panda.urdf
   tip: panda_link8                  # the flange
-  # the pad's centre: the hand's TCP (panda_hand is turned -45° about the flange's z)
-  tool: {xyz: [0, 0, 0.1034], rpy: [0, 0, -0.7854]}
+  # the pad's centre: where the fingertips touch, 9.5 mm beyond the hand's TCP (0.1034 m; the
+  # URDF's finger collision boxes end there); panda_hand is turned -45° about the flange's z
+  tool: {xyz: [0, 0, 0.1129], rpy: [0, 0, -0.7854]}
   # K_q of the FCI joint impedance [N·m/rad] (libfranka's example gains)
   joint_stiffness: [600, 600, 600, 600, 250, 150, 50]
-  # the pad 1 cm above the table at (0.5, 0, 0.1), pointing down
+  # the pad 1 cm above the table at (0.5, 0, 0.0905), pointing down
   nominal_q: [0.0, 0.2467, 0.0, -2.4005, 0.0, 2.6472, 0.7854]
 objects:
   - name: table
-    description: the table's top, 0.1 m above the robot's base, z up; a rubber mat on it
-    pose: {xyz: [0.5, 0, 0.1], rpy: [0, 0, 0]}
-    compliance: [1.0e-5, 1.0e-5, 2.0e-4, 0, 0, 0]   # [m/N] x3 (5 kN/m normal), [rad/(N·m)] x3
+    description: the table's top, 90.5 mm above the robot's base, z up; a rubber mat on it
+    pose: {xyz: [0.5, 0, 0.0905], rpy: [0, 0, 0]}
+    compliance: [6.0e-4, 6.0e-4, 2.0e-4, 0, 0, 0]   # [m/N] x3 (5 kN/m normal, 1.7 kN/m in shear), [rad/(N·m)] x3
 tasks:
   - name: press
     o1: table
