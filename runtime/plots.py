@@ -51,7 +51,7 @@ def _outputs(log: RunLog, model: Model, sc: Scenario, out: Path) -> Path:
     fig, axes = _grid(len(rows), 2.0)
     for ax, r in zip(axes, rows, strict=True):
         ax.plot(log.t, log.y[:, r.index], label=r.label)
-        ax.plot(log.t, log.y_d[:, r.index], "--", label=f"{r.name}$_d$")
+        ax.plot(log.t, log.y_d[:, r.index], "--", label="set-point")
         ax.set_ylabel(f"{r.name} [{r.y_unit}]")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
@@ -77,8 +77,8 @@ def _forces(log: RunLog, model: Model, sc: Scenario, out: Path) -> Path:
     fig, axes = _grid(len(rows), 2.4)
     for ax, i in zip(axes, rows, strict=True):
         r = model.rows[i]
-        ax.plot(log.t, log.tau_y[:, i], label=rf"$\tau_{{{r.name}}}$ (controller)")
-        ax.plot(log.t, log.tau_y_d[:, i], "--", label=rf"$\tau_{{{r.name},d}}$")
+        ax.plot(log.t, log.tau_y[:, i], label=f"τ of {r.label} (controller)")
+        ax.plot(log.t, log.tau_y_d[:, i], "--", label="set-point τ_d")
         if np.any(log.f_feature[:, i]):
             ax.plot(log.t, -log.f_feature[:, i], ":", label="applied (on the env.)")
         if log.f_contact_feature is not None and np.any(log.f_contact_feature[:, i]):
@@ -105,6 +105,12 @@ def _path(log: RunLog, model: Model, sc: Scenario, out: Path) -> Path:
     ax.plot(
         wanted_world[:, 0], wanted_world[:, 1], wanted_world[:, 2], "--", lw=1.0, label="set-points"
     )
+    both = np.vstack([log.tool, wanted_world])
+    centre = 0.5 * (both.max(0) + both.min(0))
+    half = max(0.01, 0.5 * float((both.max(0) - both.min(0)).max()))  # equal axes, >= 2 cm
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)  # type: ignore[attr-defined]
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")  # type: ignore[attr-defined]

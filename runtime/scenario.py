@@ -44,6 +44,7 @@ class Ref:
 
     name: str
     loc: Location = NOWHERE
+    key: str = ""  # where in the scenario, e.g. setpoints.cyl.h (default: the name)
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,7 @@ class Fault:
     value: tuple[float, ...] = ()
     steps: int = 0
     loc: Location = NOWHERE
+    key: str = "faults"
 
 
 @dataclass(frozen=True)
@@ -197,6 +199,7 @@ class Metric:
     along: bool = False
     every: float | None = None  # with along: the length [s] of the blocks measured one by one
     loc: Location = NOWHERE
+    key: str = "metrics"
 
 
 @dataclass(frozen=True)
@@ -238,7 +241,10 @@ class Scenario:
         return None if self.table_i is None else self.table_i.experiment
 
     def mode_refs(self) -> list[tuple[Ref, str]]:
-        return [(Ref(k, self.mode_locs.get(k, self.spec_loc)), v) for k, v in self.modes.items()]
+        return [
+            (Ref(k, self.mode_locs.get(k, self.spec_loc), f"modes.{k}"), v)
+            for k, v in self.modes.items()
+        ]
 
     def shortened(self, duration: float) -> Scenario:
         """The same scenario cut at ``duration`` s (for tests and quick looks)."""
@@ -271,9 +277,10 @@ def output_index(spec: Spec, ref: Ref) -> int:
     if len(short) == 1:
         return short[0]
     valid = ", ".join(label for label, _ in labels)
+    key = ref.key or ref.name
     if short:
-        raise SpecError(ref.loc, ref.name, "names outputs of several tasks", valid)
-    raise SpecError(ref.loc, ref.name, f"names no output of spec '{spec.name}'", valid)
+        raise SpecError(ref.loc, key, f"'{ref.name}' names outputs of several tasks", valid)
+    raise SpecError(ref.loc, key, f"'{ref.name}' names no output of spec '{spec.name}'", valid)
 
 
 def bind(scenario: Scenario, spec: Spec) -> None:
@@ -305,20 +312,26 @@ def bind(scenario: Scenario, spec: Spec) -> None:
         ok = ("m", "mm") if linear[output_index(spec, m.output)] else ("rad", "deg")
         if m.unit not in ok:
             raise SpecError(
-                m.loc, "unit", f"'{m.unit}' is not a unit of {m.output.name}", ", ".join(ok)
+                m.loc,
+                f"{m.key}.unit",
+                f"'{m.unit}' is not a unit of {m.output.name}",
+                ", ".join(ok),
             )
     joints = [j.name for j in spec.robot.joints]
     for fault in scenario.faults:
         for j in fault.joints or ():
             if j not in joints:
                 raise SpecError(
-                    fault.loc, f"joint '{j}'", "not a joint of the robot chain", ", ".join(joints)
+                    fault.loc,
+                    f"{fault.key}.joints",
+                    f"'{j}' is not a joint of the robot chain",
+                    ", ".join(joints),
                 )
         if fault.value and len(fault.value) not in (1, len(fault.joints or joints)):
             n = len(fault.joints or joints)
             raise SpecError(
                 fault.loc,
-                "value",
+                f"{fault.key}.value",
                 f"{len(fault.value)} numbers for {n} joints",
                 f"one number, or {n}",
             )
@@ -327,7 +340,7 @@ def bind(scenario: Scenario, spec: Spec) -> None:
         if s.object not in objects:
             raise SpecError(
                 s.loc,
-                "object",
+                s.key,
                 f"'{s.object}' is no object of spec '{spec.name}'",
                 ", ".join(objects) or "(the spec has no objects)",
             )
@@ -336,7 +349,7 @@ def bind(scenario: Scenario, spec: Spec) -> None:
         if m.task is not None and m.task not in tasks:
             raise SpecError(
                 m.loc,
-                "task",
+                f"{m.key}.task",
                 f"'{m.task}' is no task of spec '{spec.name}' with a VKC",
                 ", ".join(tasks),
             )
@@ -375,7 +388,9 @@ def model_for(
     bind(scenario, plain)
     _check_modes(scenario)
     overrides = _full_labels(scenario.mode_refs(), plain)
-    given = [(Ref(k, Location("<command line>")), v) for k, v in (modes or {}).items()]
+    given = [
+        (Ref(k, Location("<command line>"), f"--mode {k}"), v) for k, v in (modes or {}).items()
+    ]
     overrides.update(_full_labels(given, plain))
     return itasc_spec.load(path, overrides)
 
@@ -390,7 +405,9 @@ def _check_modes(scenario: Scenario) -> None:
 
     for ref, mode in scenario.mode_refs():
         try:
-            parse_mode(mode)
+            _, weight = parse_mode(mode)
+            if weight is not None and not 0.0 < weight < 1.0:
+                raise ValueError(f"impedance needs 0 < w < 1, got {weight:g}")
         except ValueError as exc:
             raise SpecError(
                 ref.loc,

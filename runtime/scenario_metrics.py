@@ -61,7 +61,8 @@ def read_metric(r: Reader, node: Node, key: str, windows: dict[str, tuple[float,
     own, needed = METRIC_KEYS[kind]
     m = Mapping(node, key, (*_COMMON, *own))
     for name in needed:
-        m.require(name, f"a {kind} metric needs {name}")
+        article = "an" if kind[0] in "aeiou" else "a"
+        m.require(name, f"{article} {kind} metric needs {name}")
     window, window_name = None, None
     if (w := m.get("window")) is not None:
         if isinstance(w.value, str):
@@ -142,6 +143,7 @@ def read_metric(r: Reader, node: Node, key: str, windows: dict[str, tuple[float,
         along=along,
         every=every,
         loc=node.loc,
+        key=key,
     )
 
 
@@ -163,7 +165,7 @@ def _bound(node: Node, key: str) -> Bound:
         raise SpecError(
             m.key_loc("relative"),
             f"{key}.relative",
-            f"{values['relative']:g}",
+            f"{values['relative']:g} is out of range",
             "a positive fraction of the prediction, e.g. 0.1",
         )
     if "below" in values and "above" in values and values["above"] >= values["below"]:

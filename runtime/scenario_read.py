@@ -102,13 +102,13 @@ class _Reader:
                 f"no such file {spec}",
                 "a path to the task spec, relative to this file",
             )
-        d_node = m.require("duration", f"seconds, 0 < duration <= {MAX_DURATION:g}")
+        d_node = m.require("duration", f"seconds, 0 < duration <= {MAX_DURATION:g} s")
         self.duration = as_float(d_node, "duration")
         if not 0.0 < self.duration <= MAX_DURATION:
             raise SpecError(
                 d_node.loc,
                 "duration",
-                f"{self.duration:g} s",
+                f"{self.duration:g} s is out of range (the log holds every step)",
                 f"0 < duration <= {MAX_DURATION:g} s",
             )
         title = path.stem if (t := m.get("title")) is None else as_str(t, "title")
@@ -157,12 +157,12 @@ class _Reader:
         return dict(node.value)
 
     def ref(self, node: Node, key: str) -> Ref:
-        return Ref(as_str(node, key, "an output of the spec"), node.loc)
+        return Ref(as_str(node, key, "an output of the spec"), node.loc, key)
 
     def _key_ref(self, top: str, name: str) -> Ref:
         node = self.m.get(top)
         assert node is not None
-        return Ref(name, node.key_locs.get(name, node.loc))
+        return Ref(name, node.key_locs.get(name, node.loc), f"{top}.{name}")
 
     # ---- times
     def time(self, m: Mapping, name: str, key: str, default: float | None = None) -> float:
@@ -188,7 +188,7 @@ class _Reader:
             raise SpecError(
                 node.loc,
                 f"{key}.{name}",
-                f"{d:g} s",
+                f"{d:g} s is out of range",
                 "a positive number of seconds" if positive else ">= 0 s",
             )
         if start + d > self.duration + 1e-12:
@@ -292,7 +292,7 @@ class _Reader:
                     raise SpecError(
                         a.loc,
                         f"{key}.accel",
-                        f"{accel:g}",
+                        f"{accel:g} is out of range",
                         "the fraction of the move spent accelerating, 0 < accel <= 0.5",
                     )
             value = as_float(m.require("move", "a value"), f"{key}.move")
@@ -381,7 +381,7 @@ class _Reader:
             raise SpecError(
                 node.loc,
                 f"{key}.{name}",
-                f"{value:g}",
+                f"{value:g} is out of range",
                 f"{'>= 0' if zero else 'a positive number'} [{unit}]",
             )
         return value
@@ -433,7 +433,7 @@ class _Reader:
             )
         steps = 0
         if kind == "delay":
-            steps = as_int(
+            steps = _steps(
                 m.require("steps", "control periods, 1 to 1000"), f"{key}.steps", 1, 1000
             )
         elif m.has("steps"):
@@ -443,7 +443,7 @@ class _Reader:
                 f"a {kind} fault takes no steps",
                 "steps only with kind: delay",
             )
-        return Fault(signal, kind, start, stop, joints, value, steps, node.loc)
+        return Fault(signal, kind, start, stop, joints, value, steps, node.loc, key)
 
     def _environment(self) -> Environment:
         node = self.m.get("environment")
@@ -489,7 +489,7 @@ class _Reader:
             else:
                 scale = as_float(n, f"{key}.compliance_scale", valid)
             if min(np.atleast_1d(scale)) <= 0.0:
-                raise SpecError(n.loc, f"{key}.compliance_scale", f"{scale}", valid)
+                raise SpecError(n.loc, f"{key}.compliance_scale", f"{scale} is out of range", valid)
         return Surface(obj, shape, size, offset, friction, scale, node.loc, key)
 
     def _table_i(self) -> TableRow | None:
@@ -507,3 +507,14 @@ class _Reader:
         return TableRow(number, **text)
 
     # ---- what the run measures
+
+
+def _steps(node: Node, key: str, lo: int, hi: int) -> int:
+    value = node.value
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise SpecError(
+            node.loc, key, f"expected an integer, got {type_name(value)}", f"{lo} to {hi}"
+        )
+    if not lo <= value <= hi:
+        raise SpecError(node.loc, key, f"{value} is out of range", f"{lo} to {hi}")
+    return value

@@ -1,0 +1,8 @@
+# expect: environment.surfaces[0].compliance_scale: 0.0 is out of range
+# expect-line: 8
+# a compliance scale of zero
+spec: ../../specs/cylinder_lwr.yaml
+duration: 4.0
+environment:
+  surfaces:
+    - {object: cylinder, compliance_scale: 0}
