@@ -93,3 +93,25 @@ def test_compile_piece_size_option(tmp_path: Path) -> None:
     bad = run_cli("compile", spec, "--target", "c", "--piece-size", "-3")
     assert bad.returncode == 2 and "--piece-size: expected an integer >= 0" in bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+def test_a_closed_pipe_is_not_a_traceback() -> None:
+    """``check … | head -1``: the reader closes the pipe after one line; no traceback."""
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+
+    proc = subprocess.Popen(
+        [sys.executable, str(ROOT / "cli.py"), "check", str(CYLINDER_SPEC)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    first = proc.stdout.readline()
+    proc.stdout.close()  # as head does after its line
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert first.startswith(b"check cylinder_lwr")
+    assert "Traceback" not in err, err
+    assert proc.returncode in (0, 141), (proc.returncode, err)
