@@ -1,12 +1,12 @@
 """Which spec a built controller came from, and refusing one used with another.
 
-Every build's ``manifest.json`` records ``spec_sha256``: the SHA-256 of the spec file's text
-(and of the ``--mode`` overrides it was compiled with); the C library returns the same string
-from ``NAME_spec_sha256()`` and the FMU's modelDescription.xml carries it. A controller built
-from an earlier version of a spec (a table pose edited since, a gain changed) would run that
-earlier spec; :func:`require_built_from` refuses it with one line saying so and how to rebuild.
-The C loader (``itasc_spec.backends.c.load(folder, spec=...)``), the CasADi loader and the
-runtime call it.
+Every build's ``manifest.json`` records ``spec_sha256``: the SHA-256 of the spec file's text,
+of its robot's URDF file and of the ``--mode`` overrides it was compiled with; the C library
+returns the same string from ``NAME_spec_sha256()`` and the FMU's modelDescription.xml carries
+it. A controller built from an earlier version of a spec (a table pose edited since, a gain
+changed, a joint limit of the URDF) would run that earlier spec; :func:`require_built_from`
+refuses it with one line saying so and how to rebuild. The C loader
+(``itasc_spec.backends.c.load(folder, spec=...)``), the CasADi loader and the runtime call it.
 """
 
 from __future__ import annotations

@@ -83,6 +83,8 @@ def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -
     errors.raise_any()
     assert name and robot and tasks is not None and control and solver
     digest = hashlib.sha256(text.encode("utf-8"))
+    # the robot's URDF too: joint limits and link offsets edited after a build are a stale build
+    digest.update(b"\0urdf\0" + Path(robot.urdf).read_bytes())
     for key in sorted(overrides.items()):
         digest.update(repr(key).encode())
     return Spec(

@@ -71,3 +71,21 @@ def test_the_runtime_rebuilds_a_stale_cache_entry(built, tmp_path: Path) -> None
     controller = make_controller(model, "c", work)
     assert controller.lib.spec_sha256 == model.spec.sha256  # rebuilt, not run stale
     assert json.loads(manifest.read_text(encoding="utf-8"))["spec_sha256"] == model.spec.sha256
+
+
+def test_an_edited_urdf_is_a_stale_build(tmp_path: Path) -> None:
+    """The hash covers the robot's URDF: a joint limit edited after the build is refused."""
+    urdf = tmp_path / "lwr.urdf"
+    shutil.copyfile(Path(itasc_spec.__file__).parent / "robots" / "lwr.urdf", urdf)
+    spec = tmp_path / "cylinder_lwr.yaml"
+    text = CYLINDER_SPEC.read_text(encoding="utf-8")
+    assert text.count("urdf: lwr\n") == 1
+    spec.write_text(text.replace("urdf: lwr\n", "urdf: lwr.urdf\n"), encoding="utf-8")
+    model = itasc_spec.load(spec)
+    casadi_backend.emit(model, tmp_path / "casadi")
+    casadi_backend.load(tmp_path / "casadi", spec=spec)  # as built: accepted
+    limits = urdf.read_text(encoding="utf-8")
+    assert 'upper="2.96' in limits
+    urdf.write_text(limits.replace('upper="2.96', 'upper="2.5', 1), encoding="utf-8")
+    with pytest.raises(StaleBuild, match="spec_sha256"):
+        casadi_backend.load(tmp_path / "casadi", spec=spec)
