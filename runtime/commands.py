@@ -16,7 +16,7 @@ from itasc_spec.spec.overrides import mode_overrides
 from runtime.backends import make_controller
 from runtime.loop import RunLog, run
 from runtime.metrics import figures
-from runtime.plant import LwrPlant
+from runtime.plant import make_plant
 from runtime.plots import plot_run
 from runtime.report import RunSummary, write_report, write_summary
 from runtime.safety import all_studies, robustness_lines
@@ -57,16 +57,8 @@ def simulate(
 ) -> RunSummary:
     """Run one scenario and write its log, figures and summary into ``out``."""
     model = itasc_spec.load(spec or scenario.spec, {**scenario.modes, **(modes or {})})
-    robot = model.spec.robot
-    if robot.urdf_name != "lwr" or robot.tip != "lwr_link_ee":
-        raise SpecError(
-            robot.loc,
-            "robot",
-            "the simulated plant is the KUKA LWR 4+",
-            "urdf: lwr, tip: lwr_link_ee",
-        )
     model.require_regular_vkc()  # before anything is written: the start-up closure would stop
-    plant = LwrPlant.for_robot(robot)
+    plant = make_plant(model, sensing=scenario.sensing)
     out.mkdir(parents=True, exist_ok=True)
     controller = make_controller(model, backend, BUILD_CACHE)
     recorder = None

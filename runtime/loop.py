@@ -12,7 +12,7 @@ from itasc_spec.backends.base import Batch, Controller, make_batch
 from itasc_spec.errors import ClosureError, Location, SpecError
 from itasc_spec.model import Model
 from itasc_spec.model.status import Status
-from runtime.plant import LwrPlant
+from runtime.plant import Plant
 from runtime.profiles import Trapezoid
 from runtime.scenario import Scenario
 
@@ -60,7 +60,7 @@ def row_index(model: Model, name: str) -> int:
     )
 
 
-def joint_damping(plant: LwrPlant, q0: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+def joint_damping(plant: Plant, q0: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
     """D_ii = 2 ζ sqrt(K_ii M_ii) with M the joint-space inertia (rotor included) at q0."""
     d = mujoco.MjData(plant.model)
     d.qpos[: plant.n] = q0
@@ -134,9 +134,9 @@ def run(
     model: Model,
     scenario: Scenario,
     controller: Controller,
-    plant: LwrPlant,
+    plant: Plant,
     progress: Callable[[int, int], None] | None = None,
-    observer: Callable[[float, LwrPlant], None] | None = None,
+    observer: Callable[[float, Plant], None] | None = None,
 ) -> RunLog:
     """Simulate ``scenario`` with ``controller`` on ``plant``; returns the log.
 

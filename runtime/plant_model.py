@@ -1,10 +1,14 @@
-"""The MuJoCo model of the simulated LWR 4+: the MJCF of ``models/lwr.xml`` compiled with the
-joint impedance of eq. 12 built into its motors, a net contact-force sensor, the massless body
-where external wrenches act, and a stylus to the spec's tool point (see :mod:`runtime.plant`).
+"""The MuJoCo model of a simulated arm: a model of the robot (the LWR's ``models/lwr.xml``, one
+built from a URDF by :mod:`runtime.models.urdf_mjcf`, or a user's MJCF) compiled with the joint
+impedance of eq. 12 built into its motors, a net contact-force sensor, the massless body where
+external wrenches act, a stylus to the spec's tool point and the environment's surfaces (see
+:mod:`runtime.plant` and :mod:`runtime.environment`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -25,17 +29,40 @@ CONTACT_SENSOR = "arm_contact_force"  # net contact force the arm exerts, world 
 _NETFORCE = 3  # contact sensor reduction: all matching contacts as one net force
 
 
-def compile_plant(path: Path, tool: FloatArray | None) -> mujoco.MjModel:
-    """The MJCF at ``path`` with eq. 12 built in, and a stylus to ``tool`` (4×4 in the flange
-    frame) if given."""
-    spec = mujoco.MjSpec.from_file(str(path))
+@dataclass(frozen=True)
+class Arm:
+    """The parts of a MuJoCo model that are the controlled arm: its joints in chain order (the
+    spec's, each a hinge or slide with one motor; MuJoCo dofs 0..n-1), the body of the spec's
+    tip (the flange) and a site at the tip frame."""
+
+    joints: tuple[str, ...]
+    flange_body: str
+    flange_site: str
+
+
+LWR_ARM = Arm(JOINT_NAMES, FLANGE_BODY, FLANGE_SITE)
+
+Editor = Callable[[mujoco.MjSpec], None]
+
+
+def compile_plant(
+    source: Path | mujoco.MjSpec,
+    tool: FloatArray | None,
+    arm: Arm = LWR_ARM,
+    extra: Editor | None = None,
+) -> mujoco.MjModel:
+    """The MJCF at ``source`` (a file or an MjSpec) with eq. 12 built into the motors of
+    ``arm``'s joints, and a stylus to ``tool`` (4×4 in the flange frame) if given; ``extra``
+    edits the spec last (the environment's surfaces), before it is compiled."""
+    spec = mujoco.MjSpec.from_file(str(source)) if isinstance(source, Path) else source
+    arm_joints = set(arm.joints)
     # eq. 12's g(q), computed by MuJoCo: gravity compensation of every body the arm moves, added
     # to the actuator torque (actuatorgravcomp) so that the torque limits clip τ including g(q)
-    for b in _subtree(spec.joint(JOINT_NAMES[0]).parent):
+    for b in subtree(spec.joint(arm.joints[0]).parent):
         b.gravcomp = 1.0
     for a in spec.actuators:
-        if a.trntype != mujoco.mjtTrn.mjTRN_JOINT:
-            continue  # LwrPlant checks that the arm's joints have one motor each
+        if a.trntype != mujoco.mjtTrn.mjTRN_JOINT or a.target not in arm_joints:
+            continue  # Plant checks that the arm's joints have one motor each
         joint = spec.joint(a.target)
         lo, hi = float(a.ctrlrange[0]), float(a.ctrlrange[1])
         limited = a.ctrllimited != mujoco.mjtLimited.mjLIMITED_FALSE and lo < hi
@@ -58,18 +85,26 @@ def compile_plant(path: Path, tool: FloatArray | None) -> mujoco.MjModel:
     sensor.name = CONTACT_SENSOR
     sensor.type = mujoco.mjtSensor.mjSENS_CONTACT
     sensor.objtype = mujoco.mjtObj.mjOBJ_XBODY  # the subtree of the arm's first moving body
-    sensor.objname = spec.joint(JOINT_NAMES[0]).parent.name
+    sensor.objname = spec.joint(arm.joints[0]).parent.name
     sensor.intprm = [1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), _NETFORCE, 1]
     # a massless body at the point where external wrenches act (xfrc_applied acts at a body's
     # centre of mass): MuJoCo maps the wrench to joint torques itself, in mj_step
-    body = spec.body(FLANGE_BODY)
+    body = spec.body(arm.flange_body)
     point = body.add_body()
     point.name = WRENCH_BODY
-    point.pos = list(tool[:3, 3]) if tool is not None else list(spec.site(FLANGE_SITE).pos)
+    point.pos = list(tool[:3, 3]) if tool is not None else list(spec.site(arm.flange_site).pos)
     point.explicitinertial = True
     point.mass, point.ipos, point.inertia = 0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
-    if tool is None:
-        return spec.compile()
+    if tool is not None:
+        _add_tool(body, tool)
+    if extra is not None:
+        extra(spec)
+    return spec.compile()
+
+
+def _add_tool(body: mujoco.MjsBody, tool: FloatArray) -> None:
+    """A stylus from the flange to the tool point (its rounded end touching the point, so
+    contacts act there) and the site ``tool_site`` at the tool pose."""
     tip = tool[:3, 3]
     length = float(np.linalg.norm(tip))
     if length > 2 * TOOL_RADIUS:
@@ -83,12 +118,16 @@ def compile_plant(path: Path, tool: FloatArray | None) -> mujoco.MjModel:
     site = body.add_site()
     site.name = TOOL_SITE
     site.pos = list(tip)
+    if not np.array_equal(tool[:3, :3], np.eye(3)):  # the tool's axes (tool_rotation())
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(tool[:3, :3]).ravel())
+        site.quat = list(quat)
     site.size = [0.008, 0.0, 0.0]
-    return spec.compile()
 
 
-def _subtree(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+def subtree(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+    """``body`` and every body below it."""
     out = [body]
     for child in body.bodies:
-        out += _subtree(child)
+        out += subtree(child)
     return out

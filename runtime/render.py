@@ -7,14 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.plant import LwrPlant
+from runtime.plant import Plant
 
 
 class FrameRecorder:
     """Called every step by the loop; saves a PNG at each of ``times``."""
 
     def __init__(
-        self, plant: LwrPlant, times: list[float], out: Path, size: tuple[int, int] = (480, 640)
+        self, plant: Plant, times: list[float], out: Path, size: tuple[int, int] = (480, 640)
     ):
         os.environ.setdefault("MUJOCO_GL", "egl")
         import mujoco
@@ -29,7 +29,7 @@ class FrameRecorder:
         self.paths: list[Path] = []
         out.mkdir(parents=True, exist_ok=True)
 
-    def __call__(self, t: float, plant: LwrPlant) -> None:
+    def __call__(self, t: float, plant: Plant) -> None:
         if not self.times or t + 1e-9 < self.times[0]:
             return
         self.times.pop(0)

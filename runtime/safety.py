@@ -18,7 +18,7 @@ from itasc_spec.model import Model
 from runtime.backends import make_controller
 from runtime.loop import RunLog, row_index, run
 from runtime.metrics import Figure
-from runtime.plant import LwrPlant
+from runtime.plant import Plant, make_plant
 from runtime.profiles import SoftPad
 from runtime.scenario import EXPERIMENTS, Move, Scenario, Switch
 
@@ -47,8 +47,8 @@ def _model() -> Model:
     return itasc_spec.load(SPEC, {"h": "position", "theta": "position"})
 
 
-def _plant(model: Model) -> LwrPlant:
-    return LwrPlant.for_robot(model.spec.robot)
+def _plant(model: Model) -> Plant:
+    return make_plant(model)
 
 
 def _contact_scenario(weight: float, duration: float, surface: float = H_SURFACE) -> Scenario:
