@@ -30,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--sensing", choices=SENSING, help="override the scenario's τ_ext sensing")
     p.add_argument("--duration", type=float, help="cut the scenario at this time [s]")
     p.add_argument("--render", action="store_true", help="also write a few rendered frames")
+    p.add_argument(
+        "--animate", action="store_true", help="also write animation.gif of the run (slow)"
+    )
     p.set_defaults(func=_lazy("cmd_simulate"))
     p = sub.add_parser("reproduce", help="run all six experiments and write REPORT.md")
     p.add_argument("--out", default="runs")

@@ -54,6 +54,7 @@ def simulate(
     modes: dict[str, str] | None = None,
     render: bool = False,
     quiet: bool = False,
+    animate: bool = False,
 ) -> RunSummary:
     """Run one scenario and write its log, figures and summary into ``out``."""
     model = itasc_spec.load(spec or scenario.spec, {**scenario.modes, **(modes or {})})
@@ -62,21 +63,17 @@ def simulate(
     out.mkdir(parents=True, exist_ok=True)
     controller = make_controller(model, backend, BUILD_CACHE)
     recorder = None
-    if render:
-        from runtime.render import FrameRecorder
+    if render or animate:
+        from runtime.render import recorders
 
-        times = list(np.linspace(0.0, scenario.duration - 0.01, 4))
-        recorder = FrameRecorder(plant, times, out / "frames")
+        recorder = recorders(plant, out, scenario.duration, render, animate)
     progress = None if quiet else Progress(f"exp. {scenario.number} ({backend})")
     start = time.perf_counter()
     log = run(model, scenario, controller, plant, progress=progress, observer=recorder)
     wall = time.perf_counter() - start
-    if recorder is not None:
-        recorder.close()
+    pictures = [] if recorder is None else recorder.close()
     save_log(log, out / "log.npz")
-    images = plot_run(log, model, scenario, out)
-    if recorder is not None:
-        images += recorder.paths
+    images = plot_run(log, model, scenario, out) + pictures
     summary = RunSummary(scenario, backend, figures(log, model, scenario), out, wall, images)
     write_summary(summary, model)
     return summary
@@ -104,7 +101,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     sc = _scenario(args.experiment, args.sensing, args.duration)
     out = Path(args.out) if args.out else Path("runs") / f"exp{args.experiment}"
     summary = simulate(
-        Path(args.spec), sc, args.backend, out, mode_overrides(args.mode), args.render
+        Path(args.spec),
+        sc,
+        args.backend,
+        out,
+        mode_overrides(args.mode),
+        args.render,
+        animate=args.animate,
     )
     for f in summary.figures:
         print(" | ".join(f.row()))

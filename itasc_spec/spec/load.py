@@ -22,11 +22,12 @@ from itasc_spec.spec.reader import (
     as_broadcast,
     as_float,
     as_int,
+    as_str,
     check_range,
     type_name,
 )
 from itasc_spec.spec.robot import robot as read_robot
-from itasc_spec.spec.schema import ControlSpec, SolverSpec, Spec, TaskSpec
+from itasc_spec.spec.schema import ControlSpec, RuntimeSpec, SolverSpec, Spec, TaskSpec
 from itasc_spec.spec.tasks import tasks as read_tasks
 from itasc_spec.spec.yaml_source import Node, key_locations, read_yaml
 
@@ -35,7 +36,7 @@ DEFAULT_DAMPING = 0.01
 DEFAULT_CLOSURE_ITERATIONS = 4
 DEFAULT_PERIOD = 0.001  # [s], the LWR's FRI at 1 kHz
 HERTZ_LIKE = (10.0, 1e5)  # [s] a "period" in here is a rate in Hz (10 Hz to 100 kHz)
-TOP_KEYS = ("name", "description", "robot", "objects", "tasks", "solver", "control")
+TOP_KEYS = ("name", "description", "robot", "objects", "tasks", "solver", "control", "runtime")
 
 
 def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -> Spec:
@@ -77,6 +78,7 @@ def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -
         _check_output_kp(tasks, control[0].period, key_locations(root), errors)
     n = None if robot is None else len(robot.joints)
     solver = errors.attempt(_solver, top.get("solver"), n, errors)
+    runtime = errors.attempt(_runtime, top.get("runtime"), path.parent, errors)
     if not errors.found and tasks is not None:  # the outputs are all known
         pairs = [(t.name, o.name) for t in tasks for o in t.outputs]
         errors.attempt(check_overrides_used, overrides, pairs, path)
@@ -97,6 +99,7 @@ def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -
         solver=solver,
         control=control[0],
         overrides=tuple(f"{k}={v}" for k, v in sorted(overrides.items())),
+        runtime=runtime or RuntimeSpec(),
         locations=key_locations(root),
     )
 
@@ -191,3 +194,25 @@ def _solver(node: Node | None, n: int | None, errors: Errors) -> SolverSpec:
     if (inode := m.get("closure_iterations")) is not None:
         iters = errors.attempt(as_int, inode, "solver.closure_iterations", 1, 50) or iters
     return SolverSpec(weights, damping, iters)
+
+
+def _runtime(node: Node | None, spec_dir: Path, errors: Errors) -> RuntimeSpec:
+    """``runtime: {mjcf: PATH}``: an MJCF of the robot for the simulator, relative to the
+    spec's folder (the compiler does not read it; its joints are checked when it is loaded)."""
+    if node is None:
+        return RuntimeSpec()
+    m = Mapping(node, "runtime", ("mjcf",), errors)
+    mjcf = None
+    if (mnode := m.get("mjcf")) is not None:
+        valid = "a path to an MJCF file of the robot, relative to the spec's folder"
+        name = as_str(mnode, "runtime.mjcf", valid)
+        path = Path(name) if Path(name).is_absolute() else (spec_dir / name)
+        try:
+            is_file = path.is_file()
+        except (OSError, ValueError):
+            is_file = False
+        if not is_file:
+            raise SpecError(mnode.loc, "runtime.mjcf", f"no such file '{name}'", valid)
+        mjcf = str(path.resolve())
+    return RuntimeSpec(mjcf)
+

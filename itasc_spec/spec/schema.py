@@ -156,6 +156,14 @@ class ControlSpec:
 
 
 @dataclass(frozen=True)
+class RuntimeSpec:
+    """What only the simulator reads: ``mjcf``, the resolved path of an MJCF model of the robot
+    to simulate instead of one built from the URDF (None: build it from the URDF)."""
+
+    mjcf: str | None = None
+
+
+@dataclass(frozen=True)
 class Spec:
     name: str
     source: str
@@ -166,6 +174,7 @@ class Spec:
     solver: SolverSpec
     control: ControlSpec
     overrides: tuple[str, ...] = field(default=())
+    runtime: RuntimeSpec = field(default_factory=RuntimeSpec)
     # where each key was written (robot.tool.rpy[0] → file:line:col), for later checks
     locations: dict[str, Location] = field(default_factory=dict, compare=False, repr=False)
 
