@@ -5,6 +5,8 @@ only when a runtime command actually runs. :func:`main` is the ``itasc`` script.
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from collections.abc import Callable, Sequence
 
 from itasc_spec import cli
@@ -12,13 +14,19 @@ from itasc_spec.backends.registry import BACKENDS
 from runtime.scenario import SENSING
 
 
-def _lazy(name: str) -> Callable[[argparse.Namespace], int]:
+def _lazy(name: str, module: str = "commands") -> Callable[[argparse.Namespace], int]:
     def run(args: argparse.Namespace) -> int:
-        from runtime import commands
+        import importlib
 
-        return int(getattr(commands, name)(args))
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line  # the plant's warnings: "warning: ...", stderr
+            return int(getattr(importlib.import_module(f"runtime.{module}"), name)(args))
 
     return run
+
+
+def _one_line(message: Warning | str, category: type[Warning], *args: object, **kw: object) -> None:
+    print(f"warning: {message}", file=sys.stderr)
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -34,6 +42,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--animate", action="store_true", help="also write animation.gif of the run (slow)"
     )
     p.set_defaults(func=_lazy("cmd_simulate"))
+    p = sub.add_parser(
+        "plant", help="what the simulator makes of a spec's robot (joints, limits, warnings)"
+    )
+    p.add_argument("spec", help="path to the YAML task spec")
+    p.add_argument("--mjcf", help="an MJCF of the robot instead of the spec's runtime.mjcf")
+    p.add_argument("--render", metavar="FILE.png", help="draw the robot at nominal_q")
+    p.set_defaults(func=_lazy("cmd_plant", "plant_info"))
     p = sub.add_parser("reproduce", help="run all six experiments and write REPORT.md")
     p.add_argument("--out", default="runs")
     p.add_argument("--backend", choices=BACKENDS, default="casadi")

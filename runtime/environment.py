@@ -35,7 +35,7 @@ from itasc_spec.spec.schema import ObjectSpec, Pose, Spec
 SHAPES = ("plane", "box", "cylinder", "sphere")
 SIZES = {"plane": 2, "box": 3, "cylinder": 2, "sphere": 1}
 DEFAULT_SIZE = {
-    "plane": (1.0, 1.0),
+    "plane": (0.5, 0.5),
     "box": (0.5, 0.5, 0.05),
     "cylinder": (0.05, 0.5),
     "sphere": (0.1,),
@@ -47,9 +47,13 @@ SIZE_MEANING = {
     "sphere": "[radius] in m",
 }
 PLANE_SLAB = 0.01  # [m] half thickness of a compliant plane (a plane geom cannot move)
-# the contact of the robot with a surface: a time constant of 2 physics steps (the least MuJoCo
-# keeps stable) and an impedance of 0.9999 from the first 0.1 mm: stiffer than the mounts by
-# far, so that their springs are what the robot feels (measured in the tests)
+# the contact of the robot with a surface: a time constant of 3 physics steps (2 is MuJoCo's
+# least, where a pressed contact drops out for a step every ~0.1 s) and an impedance of 0.9999
+# (MuJoCo's most) from the first 0.1 mm: stiffer than the mounts, so that their springs are
+# what the robot feels. In series with a mount the contact's own compliance costs 0.04 % of a
+# 5 kN/m table and 0.5 % of a 100 kN/m pipe (measured: tests/runtime/test_environment.py);
+# ~5 % at 1 MN/m, beyond which an object is better rigid (zero compliance)
+SURFACE_TIMECONST_STEPS = 3.0
 SURFACE_SOLIMP = (0.99, 0.9999, 0.0001, 0.5, 2.0)
 SURFACE_DAMPING_RATIO = 1.0
 MOUNT_OMEGA_DT = 0.3  # ω·dt of the mount's stiffest spring (explicit in MuJoCo's Euler step)
@@ -251,6 +255,9 @@ def add_mount(model: mujoco.MjSpec, m: Mount, timestep: float) -> None:
     geom.rgba = list(SURFACE_RGBA)
     geom.contype, geom.conaffinity, geom.group = 0, 1, 0
     geom.priority = 2  # its contact parameters win over the robot's and the floor's
-    geom.solref = [2.0 * timestep, SURFACE_DAMPING_RATIO]
+    geom.solref = [SURFACE_TIMECONST_STEPS * timestep, SURFACE_DAMPING_RATIO]
     geom.solimp = list(SURFACE_SOLIMP)
     geom.friction = [m.surface.friction, TORSION, ROLLING]
+    # frictionless: normal forces only (condim 3 with μ = 0 is a degenerate pyramid, whose
+    # solution drops the contact for a step every ~0.15 s)
+    geom.condim = 3 if m.surface.friction > 0 else 1

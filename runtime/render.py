@@ -173,6 +173,17 @@ def recorders(
     return Recorders(plant, out, duration, render, animate)
 
 
+def render_still(plant: Plant, path: Path, size: tuple[int, int] = (480, 640)) -> Path:
+    """One PNG of the plant as it is."""
+    renderer = _Renderer(plant, size)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _write_png(path, renderer.frame(plant))
+    finally:
+        renderer.close()
+    return path
+
+
 def _write_png(path: Path, rgb: np.ndarray) -> None:
     import matplotlib.image
 

@@ -110,11 +110,15 @@ def _usable(element: etree._Element, urdf: Path, missing: list[str]) -> bool:
     return True
 
 
-def _geometry(root: etree._Element, urdf: Path, moving: set[str]) -> tuple[list[str], list[str]]:
+def _geometry(
+    root: etree._Element, urdf: Path, moving: set[str]
+) -> tuple[list[str], list[str], list[str]]:
     """Keep each link's usable geometry as ``<collision>`` elements (see the module's rules);
-    returns the links that need capsules and the mesh files that could not be used."""
+    returns the links that need capsules, the mesh files that could not be used and the links
+    that lost geometry for them."""
     capsules: list[str] = []
     missing: list[str] = []
+    fallback: list[str] = []
     for link in root.findall("link"):
         collisions, visuals = link.findall("collision"), link.findall("visual")
         for v in visuals:
@@ -129,9 +133,11 @@ def _geometry(root: etree._Element, urdf: Path, moving: set[str]) -> tuple[list[
             for v in keep:
                 v.tag = "collision"
                 link.append(v)
+        if len(missing) > lost:
+            fallback.append(link.get("name", ""))
         if not keep and (len(missing) > lost or link.get("name") in moving):
             capsules.append(link.get("name", ""))
-    return capsules, missing
+    return capsules, missing, fallback
 
 
 def _capsules(spec: mujoco.MjSpec, links: list[str]) -> list[str]:
@@ -157,9 +163,9 @@ def _capsules(spec: mujoco.MjSpec, links: list[str]) -> list[str]:
 
 def _urdf_text(
     robot: RobotSpec, chain: set[str], moving: set[str]
-) -> tuple[str, list[str], list[str]]:
-    """The URDF, edited for MuJoCo (module docstring), its warnings and the links that need
-    capsules."""
+) -> tuple[str, list[str], list[str], list[str]]:
+    """The URDF, edited for MuJoCo (module docstring), its warnings, the links that need
+    capsules and those that lost geometry for a mesh."""
     urdf = Path(robot.urdf)
     parser = etree.XMLParser(resolve_entities=False, no_network=True, remove_comments=True)
     root = etree.parse(str(urdf), parser).getroot()
@@ -168,7 +174,7 @@ def _urdf_text(
             joint.set("type", "fixed")
     for old in root.findall("mujoco"):
         root.remove(old)
-    capsules, missing = _geometry(root, urdf, moving)
+    capsules, missing, fallback = _geometry(root, urdf, moving)
     ext = etree.SubElement(root, "mujoco")
     etree.SubElement(
         ext,
@@ -183,10 +189,10 @@ def _urdf_text(
     if missing:
         warnings.append(
             f"{urdf}: {len(set(missing))} mesh file(s) cannot be found or read (MuJoCo reads "
-            f"{', '.join(READABLE_MESHES)}), e.g. '{missing[0]}': those links use their "
-            "collision primitives or capsules along the link"
+            f"{', '.join(READABLE_MESHES)}), e.g. '{missing[0]}': link(s) "
+            f"{', '.join(fallback)} use their other geometry or capsules along the link"
         )
-    return etree.tostring(root, encoding="unicode"), warnings, capsules
+    return etree.tostring(root, encoding="unicode"), warnings, capsules, fallback
 
 
 def _compose(base: np.ndarray, element: mujoco.MjsBody | mujoco.MjsGeom | mujoco.MjsSite) -> None:
@@ -209,16 +215,16 @@ def build_arm(robot: RobotSpec, timestep: float) -> BuiltArm:
 
     urdf = read_urdf(Path(robot.urdf))
     moving = set(urdf.links_on(robot.tip))
-    text, warnings, capsules = _urdf_text(robot, set(chain), moving)
+    text, warnings, capsules, fallback = _urdf_text(robot, set(chain), moving)
     try:
         spec = mujoco.MjSpec.from_string(text)
     except ValueError as exc:
         raise ModelError(f"MuJoCo cannot read it: {one_line(exc)}") from None
     capsule_links = _capsules(spec, capsules)
-    if capsule_links:
+    bare = [link for link in capsule_links if link not in fallback]
+    if bare:  # links without any geometry in the URDF (not for want of a mesh)
         warnings.append(
-            f"{robot.urdf}: no usable geometry on link(s) {', '.join(capsule_links)}: "
-            "capsules along the links instead"
+            f"{robot.urdf}: link(s) {', '.join(bare)} have no geometry: capsules along the links"
         )
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
