@@ -30,7 +30,9 @@ import mujoco
 import numpy as np
 
 from itasc_spec.errors import Location, SpecError
+from itasc_spec.spec.reader import Mapping, as_float, as_list, as_pose, as_str
 from itasc_spec.spec.schema import ObjectSpec, Pose, Spec
+from itasc_spec.spec.yaml_source import Node
 
 SHAPES = ("plane", "box", "cylinder", "sphere")
 SIZES = {"plane": 2, "box": 3, "cylinder": 2, "sphere": 1}
@@ -82,7 +84,8 @@ class Surface:
     - ``friction``: Coulomb's sliding coefficient (≥ 0).
     - ``compliance_scale``: the true compliance is this times the spec's (one number or six,
       per direction of the object frame: C_true,ij = sqrt(s_i s_j) C_ij).
-    - ``loc``, ``key``: where the surface was written (a scenario's line and key), for errors.
+    - ``loc``, ``key``, ``locs``: where the surface was written (a scenario's line, its key,
+      and where each of its keys was written), for the errors :func:`mount` raises.
     """
 
     object: str
@@ -93,6 +96,7 @@ class Surface:
     compliance_scale: float | tuple[float, ...] = 1.0
     loc: Location = field(default_factory=lambda: Location("<environment>"), compare=False)
     key: str = field(default="surface", compare=False)
+    locs: dict[str, Location] = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)
@@ -111,6 +115,41 @@ class Mount:
         return f"surface_{self.surface.object}"
 
 
+SURFACE_KEYS = ("object", "shape", "size", "offset", "friction", "compliance_scale")
+
+
+def read_surface(node: Node, key: str) -> Surface:
+    """A surface as a scenario writes it (a YAML mapping; ``key`` names it in errors)::
+
+        {object: table, shape: box, size: [0.3, 0.3, 0.05], offset: {xyz: [...], rpy: [...]},
+         friction: 0.5, compliance_scale: 3}
+
+    Only ``object`` is required. Its types are checked here (one located error each); what it
+    means against a spec (the object, the size of the shape, ...) is checked by :func:`mount`,
+    located at the key that was written."""
+    m = Mapping(node, key, SURFACE_KEYS)
+    obj = as_str(m.require("object", "the name of one of the spec's objects"), m.sub("object"))
+    kw: dict[str, object] = {}
+    if (n := m.get("shape")) is not None:
+        kw["shape"] = as_str(n, m.sub("shape"), ", ".join(SHAPES))
+    if (n := m.get("size")) is not None:
+        items = as_list(n, m.sub("size"), "a list of sizes in m")
+        kw["size"] = tuple(as_float(v, f"{m.sub('size')}[{i}]") for i, v in enumerate(items))
+    if (n := m.get("offset")) is not None:
+        kw["offset"] = as_pose(n, m.sub("offset"))
+    if (n := m.get("friction")) is not None:
+        kw["friction"] = as_float(n, m.sub("friction"), "a number >= 0")
+    if (n := m.get("compliance_scale")) is not None:
+        sub = m.sub("compliance_scale")
+        if isinstance(n.value, list):
+            items = as_list(n, sub, "one number > 0 or six")
+            kw["compliance_scale"] = tuple(as_float(v, f"{sub}[{i}]") for i, v in enumerate(items))
+        else:
+            kw["compliance_scale"] = as_float(n, sub, "one number > 0 or six")
+    locs = {k: m.get(k).loc for k in SURFACE_KEYS if m.get(k) is not None}  # type: ignore[union-attr]
+    return Surface(obj, loc=node.loc, key=key, locs=locs, **kw)  # type: ignore[arg-type]
+
+
 def true_compliance(obj: ObjectSpec, scale: float | tuple[float, ...]) -> np.ndarray:
     """The object's 6×6 compliance times ``scale`` (one number, or six per direction)."""
     c = np.array(obj.compliance, dtype=float)
@@ -123,7 +162,8 @@ def mount(spec: Spec, surface: Surface) -> Mount:
     """Check ``surface`` against ``spec`` (one located error each) and resolve its springs."""
 
     def error(key: str, what: str, valid: str) -> SpecError:
-        return SpecError(surface.loc, f"{surface.key}.{key}", what, valid)
+        where = surface.locs.get(key, surface.loc)
+        return SpecError(where, f"{surface.key}.{key}", what, valid)
 
     obj = spec.object(surface.object)
     if obj is None:

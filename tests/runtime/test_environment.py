@@ -221,3 +221,32 @@ def test_a_new_robot_presses_on_its_table(tmp_path: Path) -> None:
     z = model.rows[[r.name for r in model.rows].index("z")].index
     assert np.abs(log.tau_y[late, z] + 10.0).max() < 0.5  # what the controller sees
     assert not log.status[late].any()
+
+
+def test_a_scenario_writes_its_surfaces_as_yaml(tmp_path: Path) -> None:
+    from itasc_spec.spec.yaml_source import read_yaml
+    from runtime.environment import read_surface
+
+    model = _capsule(tmp_path)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(
+        "surfaces:\n"
+        "  - object: table\n"
+        "    shape: box\n"
+        "    size: [0.2, 0.2, 0.05]\n"
+        "    offset: {xyz: [0, 0, 0]}\n"
+        "    friction: 0.4\n"
+        "    compliance_scale: [1, 1, 3, 1, 1, 1]\n"
+        "  - {object: table, shape: cone}\n",
+        encoding="utf-8",
+    )
+    root, _ = read_yaml(path)
+    good, bad = (
+        read_surface(n, f"surfaces[{i}]") for i, n in enumerate(root.value["surfaces"].value)
+    )
+    assert good == Surface("table", "box", (0.2, 0.2, 0.05), Pose(), 0.4, (1, 1, 3, 1, 1, 1))
+    plant = make_plant(model, [good])
+    assert plant.model.geom("surface_table_geom").friction[0] == pytest.approx(0.4)
+    with pytest.raises(SpecError) as info:
+        make_plant(model, [bad])
+    assert str(info.value).startswith(f"{path}:8:28: surfaces[1].shape: unknown shape 'cone'")
