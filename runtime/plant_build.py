@@ -40,10 +40,8 @@ def build_plant(
 ) -> Plant:
     """See :func:`runtime.plant.make_plant`."""
     spec = model.spec if isinstance(model, Model) else model
-    if sensing not in SENSING:
-        raise SpecError(
-            spec.where("runtime"), "sensing", f"unknown sensing '{sensing}'", ", ".join(SENSING)
-        )
+    if sensing not in SENSING:  # a scenario checks its own, located
+        raise ValueError(f"sensing must be one of {', '.join(SENSING)}; got {sensing!r}")
     robot = spec.robot
     period = spec.control.period
     edit_env = surface_editor(spec, environment) if environment else None

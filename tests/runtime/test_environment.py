@@ -250,3 +250,12 @@ def test_a_scenario_writes_its_surfaces_as_yaml(tmp_path: Path) -> None:
     with pytest.raises(SpecError) as info:
         make_plant(model, [bad])
     assert str(info.value).startswith(f"{path}:8:28: surfaces[1].shape: unknown shape 'cone'")
+
+
+def test_the_lwr_keeps_its_model_and_takes_surfaces() -> None:
+    model = itasc_spec.load(ROOT / "specs" / "cylinder_lwr.yaml")
+    bare, with_ball = make_plant(model), make_plant(model, [Surface("cylinder", "sphere", (0.05,))])
+    assert bare.model.nv == with_ball.model.nv == 7  # a rigid object: a static geometry
+    assert with_ball.model.ngeom == bare.model.ngeom + 1
+    with pytest.raises(ValueError, match="sensing must be one of estimated, true"):
+        make_plant(model, sensing="measured")
