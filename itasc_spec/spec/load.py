@@ -215,4 +215,3 @@ def _runtime(node: Node | None, spec_dir: Path, errors: Errors) -> RuntimeSpec:
             raise SpecError(mnode.loc, "runtime.mjcf", f"no such file '{name}'", valid)
         mjcf = str(path.resolve())
     return RuntimeSpec(mjcf)
-
