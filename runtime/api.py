@@ -66,13 +66,7 @@ def model_for_check(sc: Scenario, model: Model) -> None:
 def make_plant_for(model: Model, sc: Scenario) -> Plant:
     """The simulated robot of ``model`` in the scenario's environment, with its sensing (a bad
     surface is a located error at its line of the scenario)."""
-    from runtime.environment import Surface
-
-    surfaces = [
-        Surface(s.object, s.shape, s.size, s.offset, s.friction, s.compliance_scale, s.loc, s.key)
-        for s in sc.environment.surfaces
-    ]
-    return make_plant(model, surfaces, sc.sensing)
+    return make_plant(model, sc.environment.surfaces, sc.sensing)
 
 
 def simulate(

@@ -30,12 +30,14 @@ import mujoco
 import numpy as np
 
 from itasc_spec.errors import Location, SpecError
+from itasc_spec.spec.reader import Mapping, as_float, as_list, as_pose, as_str
 from itasc_spec.spec.schema import ObjectSpec, Pose, Spec
+from itasc_spec.spec.yaml_source import Node
 
 SHAPES = ("plane", "box", "cylinder", "sphere")
 SIZES = {"plane": 2, "box": 3, "cylinder": 2, "sphere": 1}
 DEFAULT_SIZE = {
-    "plane": (1.0, 1.0),
+    "plane": (0.5, 0.5),
     "box": (0.5, 0.5, 0.05),
     "cylinder": (0.05, 0.5),
     "sphere": (0.1,),
@@ -47,9 +49,13 @@ SIZE_MEANING = {
     "sphere": "[radius] in m",
 }
 PLANE_SLAB = 0.01  # [m] half thickness of a compliant plane (a plane geom cannot move)
-# the contact of the robot with a surface: a time constant of 2 physics steps (the least MuJoCo
-# keeps stable) and an impedance of 0.9999 from the first 0.1 mm: stiffer than the mounts by
-# far, so that their springs are what the robot feels (measured in the tests)
+# the contact of the robot with a surface: a time constant of 3 physics steps (2 is MuJoCo's
+# least, where a pressed contact drops out for a step every ~0.1 s) and an impedance of 0.9999
+# (MuJoCo's most) from the first 0.1 mm: stiffer than the mounts, so that their springs are
+# what the robot feels. In series with a mount the contact's own compliance costs 0.04 % of a
+# 5 kN/m table and 0.5 % of a 100 kN/m pipe (measured: tests/runtime/test_environment.py);
+# ~5 % at 1 MN/m, beyond which an object is better rigid (zero compliance)
+SURFACE_TIMECONST_STEPS = 3.0
 SURFACE_SOLIMP = (0.99, 0.9999, 0.0001, 0.5, 2.0)
 SURFACE_DAMPING_RATIO = 1.0
 MOUNT_OMEGA_DT = 0.3  # ω·dt of the mount's stiffest spring (explicit in MuJoCo's Euler step)
@@ -78,7 +84,8 @@ class Surface:
     - ``friction``: Coulomb's sliding coefficient (≥ 0).
     - ``compliance_scale``: the true compliance is this times the spec's (one number or six,
       per direction of the object frame: C_true,ij = sqrt(s_i s_j) C_ij).
-    - ``loc``, ``key``: where the surface was written (a scenario's line and key), for errors.
+    - ``loc``, ``key``, ``locs``: where the surface was written (a scenario's line, its key,
+      and where each of its keys was written), for the errors :func:`mount` raises.
     """
 
     object: str
@@ -89,6 +96,7 @@ class Surface:
     compliance_scale: float | tuple[float, ...] = 1.0
     loc: Location = field(default_factory=lambda: Location("<environment>"), compare=False)
     key: str = field(default="surface", compare=False)
+    locs: dict[str, Location] = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)
@@ -107,6 +115,41 @@ class Mount:
         return f"surface_{self.surface.object}"
 
 
+SURFACE_KEYS = ("object", "shape", "size", "offset", "friction", "compliance_scale")
+
+
+def read_surface(node: Node, key: str) -> Surface:
+    """A surface as a scenario writes it (a YAML mapping; ``key`` names it in errors)::
+
+        {object: table, shape: box, size: [0.3, 0.3, 0.05], offset: {xyz: [...], rpy: [...]},
+         friction: 0.5, compliance_scale: 3}
+
+    Only ``object`` is required. Its types are checked here (one located error each); what it
+    means against a spec (the object, the size of the shape, ...) is checked by :func:`mount`,
+    located at the key that was written."""
+    m = Mapping(node, key, SURFACE_KEYS)
+    obj = as_str(m.require("object", "the name of one of the spec's objects"), m.sub("object"))
+    kw: dict[str, object] = {}
+    if (n := m.get("shape")) is not None:
+        kw["shape"] = as_str(n, m.sub("shape"), ", ".join(SHAPES))
+    if (n := m.get("size")) is not None:
+        items = as_list(n, m.sub("size"), "a list of sizes in m")
+        kw["size"] = tuple(as_float(v, f"{m.sub('size')}[{i}]") for i, v in enumerate(items))
+    if (n := m.get("offset")) is not None:
+        kw["offset"] = as_pose(n, m.sub("offset"))
+    if (n := m.get("friction")) is not None:
+        kw["friction"] = as_float(n, m.sub("friction"), "a number >= 0")
+    if (n := m.get("compliance_scale")) is not None:
+        sub = m.sub("compliance_scale")
+        if isinstance(n.value, list):
+            items = as_list(n, sub, "one number > 0 or six")
+            kw["compliance_scale"] = tuple(as_float(v, f"{sub}[{i}]") for i, v in enumerate(items))
+        else:
+            kw["compliance_scale"] = as_float(n, sub, "one number > 0 or six")
+    locs = {k: m.get(k).loc for k in SURFACE_KEYS if m.get(k) is not None}  # type: ignore[union-attr]
+    return Surface(obj, loc=node.loc, key=key, locs=locs, **kw)  # type: ignore[arg-type]
+
+
 def true_compliance(obj: ObjectSpec, scale: float | tuple[float, ...]) -> np.ndarray:
     """The object's 6×6 compliance times ``scale`` (one number, or six per direction)."""
     c = np.array(obj.compliance, dtype=float)
@@ -119,7 +162,8 @@ def mount(spec: Spec, surface: Surface) -> Mount:
     """Check ``surface`` against ``spec`` (one located error each) and resolve its springs."""
 
     def error(key: str, what: str, valid: str) -> SpecError:
-        return SpecError(surface.loc, f"{surface.key}.{key}", what, valid)
+        where = surface.locs.get(key, surface.loc)
+        return SpecError(where, f"{surface.key}.{key}", what, valid)
 
     obj = spec.object(surface.object)
     if obj is None:
@@ -251,6 +295,9 @@ def add_mount(model: mujoco.MjSpec, m: Mount, timestep: float) -> None:
     geom.rgba = list(SURFACE_RGBA)
     geom.contype, geom.conaffinity, geom.group = 0, 1, 0
     geom.priority = 2  # its contact parameters win over the robot's and the floor's
-    geom.solref = [2.0 * timestep, SURFACE_DAMPING_RATIO]
+    geom.solref = [SURFACE_TIMECONST_STEPS * timestep, SURFACE_DAMPING_RATIO]
     geom.solimp = list(SURFACE_SOLIMP)
     geom.friction = [m.surface.friction, TORSION, ROLLING]
+    # frictionless: normal forces only (condim 3 with μ = 0 is a degenerate pyramid, whose
+    # solution drops the contact for a step every ~0.15 s)
+    geom.condim = 3 if m.surface.friction > 0 else 1

@@ -20,12 +20,16 @@ import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from itasc_spec.errors import Location, SpecError
 from itasc_spec.model import Model
 from itasc_spec.model.layout import rows_of
-from itasc_spec.spec.schema import Pose, Spec
+from itasc_spec.spec.schema import Spec
 from runtime.profiles import Push, Series, SoftPad, SpringHand, Step, Trapezoid
+
+if TYPE_CHECKING:
+    from runtime.environment import Surface  # MuJoCo is imported only when a run needs it
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "specs" / "experiments"
 EXAMPLE_SCENARIOS = Path(__file__).resolve().parents[1] / "specs" / "examples" / "scenarios"
@@ -116,27 +120,10 @@ class Fault:
 
 
 @dataclass(frozen=True)
-class Surface:
-    """A spec object that is a contact surface in the simulated world (what
-    :class:`runtime.environment.Surface` builds): its shape and size at the object's pose
-    (``offset`` further in the object frame), its friction, and the scale of its true compliance
-    against the one the spec models (Sec. V's mis-estimation: one number or six)."""
-
-    object: str
-    shape: str = "plane"
-    size: tuple[float, ...] = ()
-    offset: Pose = field(default_factory=Pose)
-    friction: float = 1.0
-    compliance_scale: float | tuple[float, ...] = 1.0
-    loc: Location = NOWHERE
-    key: str = "environment.surfaces"
-
-
-@dataclass(frozen=True)
 class Environment:
     """What the plant puts around the robot besides its own model's world (``make_plant``)."""
 
-    surfaces: tuple[Surface, ...] = ()
+    surfaces: tuple[Surface, ...] = ()  # the spec's objects the robot can touch
     pads: tuple[SoftPad, ...] = ()
 
 
@@ -339,8 +326,8 @@ def bind(scenario: Scenario, spec: Spec) -> None:
     for s in scenario.environment.surfaces:
         if s.object not in objects:
             raise SpecError(
-                s.loc,
-                s.key,
+                s.locs.get("object", s.loc),
+                f"{s.key}.object",
                 f"'{s.object}' is no object of spec '{spec.name}'",
                 ", ".join(objects) or "(the spec has no objects)",
             )

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from itasc_spec.errors import SpecError
 from itasc_spec.spec.reader import (
@@ -20,12 +19,10 @@ from itasc_spec.spec.reader import (
     as_float,
     as_int,
     as_list,
-    as_pose,
     as_str,
     as_vector,
     type_name,
 )
-from itasc_spec.spec.schema import Pose
 from itasc_spec.spec.yaml_source import Node, read_yaml
 from runtime.profiles import Push, SoftPad, SpringHand
 from runtime.scenario import (
@@ -38,12 +35,14 @@ from runtime.scenario import (
     Ref,
     Scenario,
     Segment,
-    Surface,
     Switch,
     TableRow,
 )
 from runtime.scenario_csv import read_series
 from runtime.scenario_metrics import read_metric
+
+if TYPE_CHECKING:
+    from runtime.environment import Surface
 
 MAX_DURATION = 300.0  # [s]: 300,000 steps at 1 kHz; the log holds every step in memory
 TOP_KEYS = (
@@ -465,32 +464,14 @@ class _Reader:
         return Environment(tuple(surfaces), tuple(pads))
 
     def _surface(self, node: Node, key: str) -> Surface:
-        """``OBJECT`` or ``{object, shape, size, offset, friction, compliance_scale}``; the
-        shape and size are checked against the object by the plant's builder."""
+        """``OBJECT`` or ``{object, shape, size, offset, friction, compliance_scale}``
+        (:func:`runtime.environment.read_surface`); what it means against the spec is checked
+        by the plant's builder, located at the key that was written."""
+        from runtime.environment import Surface, read_surface
+
         if isinstance(node.value, str):
             return Surface(as_str(node, key), loc=node.loc, key=key)
-        keys = ("object", "shape", "size", "offset", "friction", "compliance_scale")
-        m = Mapping(node, key, keys)
-        obj = as_str(m.require("object", "an object of the spec"), f"{key}.object")
-        shape = "plane" if (n := m.get("shape")) is None else as_str(n, f"{key}.shape")
-        size: tuple[float, ...] = ()
-        if (n := m.get("size")) is not None:
-            items = n.value if isinstance(n.value, list) else [n]
-            size = tuple(as_float(x, f"{key}.size") for x in items)
-        offset = Pose() if (n := m.get("offset")) is None else as_pose(n, f"{key}.offset")
-        friction = 1.0
-        if m.has("friction"):
-            friction = self.positive(m, "friction", key, "Coulomb's coefficient", zero=True)
-        scale: float | tuple[float, ...] = 1.0
-        if (n := m.get("compliance_scale")) is not None:
-            valid = "true compliance / the spec's: one number > 0, or six (per direction)"
-            if isinstance(n.value, list):
-                scale = as_vector(n, f"{key}.compliance_scale", 6, valid)
-            else:
-                scale = as_float(n, f"{key}.compliance_scale", valid)
-            if min(np.atleast_1d(scale)) <= 0.0:
-                raise SpecError(n.loc, f"{key}.compliance_scale", f"{scale} is out of range", valid)
-        return Surface(obj, shape, size, offset, friction, scale, node.loc, key)
+        return read_surface(node, key)
 
     def _table_i(self) -> TableRow | None:
         node = self.m.get("table_i")

@@ -1,4 +1,4 @@
-# expect: environment.surfaces[0].compliance_scale: 0.0 is out of range
+# expect: environment.surfaces[0].compliance_scale: 0.0 is not a scale
 # expect-line: 8
 # a compliance scale of zero
 spec: ../../specs/cylinder_lwr.yaml

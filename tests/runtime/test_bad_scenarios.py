@@ -80,6 +80,6 @@ def test_cli_simulate_of_a_bad_scenario(stem: str, tmp_path: Path) -> None:
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
-    assert lines[0].startswith("error: ") and f":{line}:" in lines[0], lines[0]
+    assert lines[0].startswith("error: ") and f"{file}:{line}:" in lines[0], lines[0]
     assert f" {key}: " in lines[0] and fragment in lines[0], lines[0]
     assert not out.exists()  # nothing written
