@@ -2,7 +2,7 @@
 PYTHON ?= python3
 export MUJOCO_GL ?= egl
 
-.PHONY: setup setup-test run test lint limits-soak
+.PHONY: setup setup-test run test lint limits-soak examples
 
 setup:
 	$(PYTHON) -m pip install -q -e .
@@ -28,3 +28,8 @@ test: setup-test lint
 # issue 11: SNS against the LP/QP reference and 100,000 random problems per spec (a few minutes)
 limits-soak: setup-test
 	$(PYTHON) benchmarks/limits_soak.py
+
+# issue 13: every scenario of specs/examples/scenarios/ in full with the C controller, each
+# report in runs/examples/NAME/summary.md and the index runs/examples/EXAMPLES.md
+examples: setup
+	$(PYTHON) cli.py examples --out runs/examples --backend c

@@ -1,6 +1,7 @@
-"""The README's Python block runs as written (issue 10 §5), with every warning an error (no
-CasADi FutureWarning, no NumPy deprecation), and does what its comment says: a position output
-moved by 1 cm closes its error by (1 − kp·period) per step."""
+"""The README's Python blocks run as written, with every warning an error (no CasADi
+FutureWarning, no NumPy deprecation), and do what their comments say: the compiler's (issue 10
+§5), a position output moved by 1 cm closes its error by (1 − kp·period) per step; the
+runtime's (issue 13 §5), the Panda press scenario meets every bound and its plots are drawn."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import contextlib
 import io
 import re
 import warnings
+from pathlib import Path
 
 import pytest
 
@@ -20,7 +22,7 @@ def _blocks() -> list[str]:
 
 
 def test_the_readme_python_block_runs(monkeypatch: pytest.MonkeyPatch) -> None:
-    (block,) = _blocks()
+    block, _ = _blocks()
     monkeypatch.chdir(ROOT)  # it names specs/ relative to the repository, as a user runs it
     scope: dict[str, object] = {"__name__": "__readme__"}
     printed = io.StringIO()
@@ -36,3 +38,24 @@ def test_the_readme_python_block_runs(monkeypatch: pytest.MonkeyPatch) -> None:
     assert lines[-1] == f"r is {short:.4f} m short after 0.1 s"
     assert {type(v).__name__ for v in out.values()} == {"ndarray"}  # type: ignore[attr-defined]
     assert out["C_y"].shape == (model.m, model.m)  # type: ignore[attr-defined,index]
+
+
+def test_the_readme_runtime_block_runs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    _, block = _blocks()
+    monkeypatch.chdir(ROOT)
+    assert '"runs/panda_press"' in block
+    block = block.replace('"runs/panda_press"', repr(str(tmp_path / "press")))
+    scope: dict[str, object] = {"__name__": "__readme__"}
+    printed = io.StringIO()
+    with warnings.catch_warnings(), contextlib.redirect_stdout(printed):
+        warnings.simplefilter("error")
+        exec(compile(block, "README.md", "exec"), scope)
+    lines = printed.getvalue().splitlines()
+    log = scope["log"]
+    assert log.passed and len(lines) == len(log.figures) + 1  # type: ignore[attr-defined]
+    head, _, rest = lines[-1].partition("τ_z = ")
+    tau = rest.split()[0]
+    assert head == "8000 steps, " and abs(float(tau) + 10.0) < 0.5, lines[-1]  # 10 N pressed
+    assert lines[-1].endswith("every bound met: True")
+    for path in scope["pictures"]:  # type: ignore[attr-defined]
+        assert path.stat().st_size > 0
