@@ -111,11 +111,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
 
 
 def _verdict(summary: RunSummary) -> str:
-    if summary.passed:
-        return "every bound met"
-    return "BOUND NOT MET: " + "; ".join(
-        f"{f.name} ({f.row()[1]}, {f.bound})" for f in summary.failed
-    )
+    return summary.verdict
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -202,7 +198,7 @@ def cmd_examples(args: argparse.Namespace) -> int:
     for k, sc in enumerate(scenarios, start=1):
         label = f"[{k}/{len(scenarios)}] {sc.name} ({args.backend})"
         summary = simulate(None, sc, args.backend, out / sc.name, quiet=args.quiet, label=label)
-        verdict = "every bound met" if summary.passed else "**bound not met**"
+        verdict = summary.verdict.replace("BOUND NOT MET", "**bound not met**")
         lines.append(
             f"| [{sc.name}]({sc.name}/summary.md) | `{sc.spec.name}` | {sc.title} | {verdict} |"
         )

@@ -263,6 +263,8 @@ def run(
 
     tool = np.zeros((steps, 3))
     rot = np.zeros((steps, 3, 3))  # tool rotation, at the steps with a force
+    rot_c = np.zeros((steps, 3, 3))  # and at the steps that start in contact
+    data = plant.data
     f_contact = np.zeros((steps, 3))
     tau_ext = np.zeros(n)
     sense = plant.tau_ext_estimated if scenario.sensing == "estimated" else plant.tau_ext_true
@@ -308,6 +310,8 @@ def run(
         step(k)
         if q_next is None:
             q_next = batch.outputs["q_cmd_next"]
+        if data.ncon:  # the contacts of the state the step starts from (those it will act on)
+            rot_c[k] = tool_rot
         advance(q_next[k])
         sense(tau_ext)
         if plant.contact_active:
@@ -320,7 +324,7 @@ def run(
         progress(steps, steps)
     q_true = faults.raw["q"] if faults.any else None
     log = _log(model, batch, t, w_log, tool, force, rot, f_contact, q_true)
-    log.f_contact_feature = _contact_features(model, batch, plant, log)
+    log.f_contact_feature = _contact_features(model, batch, plant, log, rot_c)
     joints = JointProjection(model, plant, log)
     joints.add(log.f_feature, log.f_applied)
     joints.add(log.f_contact_feature, log.f_contact)
@@ -385,13 +389,19 @@ def _features(
     return out
 
 
-def _contact_features(model: Model, batch: Batch, plant: Plant, log: RunLog) -> np.ndarray:
+def _contact_features(
+    model: Model, batch: Batch, plant: Plant, log: RunLog, rot: np.ndarray
+) -> np.ndarray:
     """The contact force on the arm as if it acted at the tool point (it does when the tool
-    touches a surface), projected like the applied force; the tool's rotation at the start of
-    each step with a contact, by forward kinematics of the plant's joints then."""
+    touches a surface), projected like the applied force, with the tool's rotation at the
+    start of each step with a contact (recorded in the loop; by forward kinematics of the
+    plant's joints then for a step the loop did not see start in contact)."""
     on = np.flatnonzero(log.f_contact.any(axis=1))
+    rot = rot[on]
+    missing = np.flatnonzero(~rot.any(axis=(1, 2)))
     q = log.q if log.q_true is None else log.q_true
-    rot = np.array([plant.tool_pose(q[k])[:3, :3] for k in on.tolist()]).reshape(-1, 3, 3)
+    for i in missing.tolist():
+        rot[i] = plant.tool_pose(q[on[i]])[:3, :3]
     return _features(model, batch, on, rot, log.f_contact[on], log.t.size)
 
 

@@ -28,6 +28,21 @@ class RunSummary:
     def failed(self) -> list[Figure]:
         return [f for f in self.figures if f.passed is False]
 
+    @property
+    def measured(self) -> bool:
+        """False when the run ended before the scenario's windows (``--duration``)."""
+        return not any(f.name.startswith("not measured") for f in self.figures)
+
+    @property
+    def verdict(self) -> str:
+        if self.failed:
+            return "BOUND NOT MET: " + "; ".join(
+                f"{f.name} ({f.row()[1]}, {f.bound})" for f in self.failed
+            )
+        if not self.measured:
+            return "not measured: the run ends before the scenario's windows"
+        return "every bound met"
+
 
 def _table(figs: list[Figure]) -> list[str]:
     lines = ["| figure | measured | predicted | bound | met |", "|---|---|---|---|---|"]
@@ -39,11 +54,7 @@ def write_summary(run: RunSummary, model: Model) -> Path:
     sc = run.scenario
     modes = ", ".join(f"{r.label}: {r.mode.value} (w = {r.weight:g})" for r in model.rows)
     head = f"Experiment {sc.number}" if sc.number is not None else f"Scenario {sc.name}"
-    verdict = (
-        "every bound met"
-        if run.passed
-        else ("**bounds not met**: " + "; ".join(f.name for f in run.failed))
-    )
+    verdict = run.verdict.replace("BOUND NOT MET", "**bound not met**")
     lines = [
         f"# {head}: {sc.title}",
         "",
