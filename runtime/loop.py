@@ -229,7 +229,7 @@ def run(
     inputs = batch.inputs
     inputs["y_d"], inputs["y_d_dot"], inputs["tau_y_d"], inputs["tau_y_d_dot"] = setpoints.sample(t)
     q_in, tau_in = inputs["q"], inputs["tau_ext"]
-    faults = FaultInjector(model, scenario, t)
+    faults = FaultInjector(model, scenario, t, plant)
     given = {"q": q_in, "tau_ext": tau_in}
     faulty = faults.active
 
@@ -320,9 +320,10 @@ def run(
             observer(tk, plant)
         if progress is not None and k % 500 == 0:
             progress(k, steps)
+    faults.restore()
     if progress is not None:
         progress(steps, steps)
-    q_true = faults.raw["q"] if faults.any else None
+    q_true = faults.raw["q"] if faults.faults else None
     log = _log(model, batch, t, w_log, tool, force, rot, f_contact, q_true)
     log.f_contact_feature = _contact_features(model, batch, plant, log, rot_c)
     joints = JointProjection(model, plant, log)

@@ -36,6 +36,7 @@ EXAMPLE_SCENARIOS = Path(__file__).resolve().parents[1] / "specs" / "examples" /
 SENSING = ("estimated", "true")
 MEASURED = ("q", "tau_ext")  # the signal table's measured inputs, which faults corrupt
 FAULT_KINDS = ("nan", "hold", "zero", "offset", "delay")
+SURFACE_FAULTS = ("remove",)  # a surface taken away: a loss of contact
 SOURCES = ("controller", "contact", "applied", "external")
 NOWHERE = Location("<scenario>")  # where a scenario built in code says things are
 STATS = ("max", "mean", "rms")
@@ -106,7 +107,9 @@ class Fault:
     """A measurement fault from ``start`` to ``stop`` s on a measured input (q or tau_ext), on
     ``joints`` (None: all): ``nan`` (the value is NaN), ``hold`` (a stale sensor: the last value
     before the fault repeats), ``zero``, ``offset`` (``value`` added: a spike), ``delay`` (the
-    value of ``steps`` periods before)."""
+    value of ``steps`` periods before). Or, with ``signal == "surface"``, the scenario's surface
+    ``object`` taken away (``remove``: nothing touches it) from ``start`` to ``stop``: a loss
+    of contact."""
 
     signal: str
     kind: str
@@ -117,6 +120,7 @@ class Fault:
     steps: int = 0
     loc: Location = NOWHERE
     key: str = "faults"
+    object: str | None = None
 
 
 @dataclass(frozen=True)
@@ -305,7 +309,17 @@ def bind(scenario: Scenario, spec: Spec) -> None:
                 ", ".join(ok),
             )
     joints = [j.name for j in spec.robot.joints]
+    surfaces = [s.object for s in scenario.environment.surfaces]
     for fault in scenario.faults:
+        if fault.signal == "surface":
+            if fault.object not in surfaces:
+                raise SpecError(
+                    fault.loc,
+                    f"{fault.key}.surface",
+                    f"'{fault.object}' is not a surface of this scenario",
+                    ", ".join(surfaces) or "(environment.surfaces is empty)",
+                )
+            continue
         for j in fault.joints or ():
             if j not in joints:
                 raise SpecError(

@@ -29,6 +29,7 @@ from runtime.scenario import (
     FAULT_KINDS,
     MEASURED,
     SENSING,
+    SURFACE_FAULTS,
     Environment,
     Fault,
     Profile,
@@ -386,6 +387,8 @@ class _Reader:
         return value
 
     def _fault(self, node: Node, key: str) -> Fault:
+        if isinstance(node.value, dict) and "surface" in node.value:
+            return self._surface_fault(node, key)
         m = Mapping(node, key, ("signal", "kind", "start", "stop", "joints", "value", "steps"))
         signal = as_str(m.require("signal", ", ".join(MEASURED)), f"{key}.signal")
         if signal not in MEASURED:
@@ -443,6 +446,29 @@ class _Reader:
                 "steps only with kind: delay",
             )
         return Fault(signal, kind, start, stop, joints, value, steps, node.loc, key)
+
+    def _surface_fault(self, node: Node, key: str) -> Fault:
+        """``{surface: OBJECT, kind: remove, start, stop}``: a loss of contact."""
+        m = Mapping(node, key, ("surface", "kind", "start", "stop"))
+        obj = as_str(m.require("surface", "a surface of the environment"), f"{key}.surface")
+        kind_node = m.require("kind", ", ".join(SURFACE_FAULTS))
+        kind = as_str(kind_node, f"{key}.kind")
+        if kind not in SURFACE_FAULTS:
+            raise SpecError(
+                kind_node.loc,
+                f"{key}.kind",
+                f"unknown surface fault '{kind}'",
+                ", ".join(SURFACE_FAULTS),
+            )
+        start, stop = self.time(m, "start", key), self.time(m, "stop", key)
+        if stop <= start:
+            raise SpecError(
+                m.key_loc("stop"),
+                f"{key}.stop",
+                f"{stop:g} s is not after the start ({start:g} s)",
+                "stop > start",
+            )
+        return Fault("surface", kind, start, stop, loc=node.loc, key=key, object=obj)
 
     def _environment(self) -> Environment:
         node = self.m.get("environment")

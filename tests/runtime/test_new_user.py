@@ -37,10 +37,22 @@ def test_a_robot_never_seen_runs_its_scenario_and_meets_its_bound(tmp_path: Path
     capsule_arm.write_spec(tmp_path, meshes=True, gap=0.005)
     (tmp_path / "press.yaml").write_text(SCENARIO, encoding="utf-8")
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "cli.py"), "simulate", "--scenario", "press.yaml",
-         "--backend", "c", "--out", "out"],
-        capture_output=True, text=True, check=False, cwd=tmp_path,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(ROOT / "cli.py"),
+            "simulate",
+            "--scenario",
+            "press.yaml",
+            "--backend",
+            "c",
+            "--out",
+            "out",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "capsules along the link" in proc.stderr  # the missing meshes, one warning line each
     assert all(line.startswith("warning: ") for line in proc.stderr.splitlines())

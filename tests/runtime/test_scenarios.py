@@ -20,6 +20,7 @@ import pytest
 
 import itasc_spec
 from itasc_spec.backends.casadi import CasadiController
+from itasc_spec.errors import Location
 from itasc_spec.model.status import Status
 from runtime.api import simulate
 from runtime.loop import Setpoints, run
@@ -120,8 +121,9 @@ def test_the_format_before_issue_13_reads_as_todays_file(tmp_path: Path) -> None
     model = itasc_spec.load(CYLINDER_SPEC, now.modes)
     y0 = model.default_inputs()["y_d"]
     t = np.arange(18000) * 1e-3
-    for a, b in zip(Setpoints(model, before, y0).sample(t), Setpoints(model, now, y0).sample(t),
-                    strict=True):  # fmt: skip
+    for a, b in zip(
+        Setpoints(model, before, y0).sample(t), Setpoints(model, now, y0).sample(t), strict=True
+    ):
         np.testing.assert_array_equal(a, b)
 
 
@@ -151,8 +153,12 @@ def test_measurement_faults_corrupt_what_the_controller_is_given() -> None:
     np.testing.assert_array_equal(log.q[200:210], np.repeat(log.q[199:200], 10, axis=0))
     np.testing.assert_array_equal(log.q[400:450], log.q_true[397:447])
     assert not (log.status[~nan] & Status.NONFINITE_INPUT).any()
-    sc = Scenario(title="faults", spec=CYLINDER_SPEC, duration=0.6,
-                  metrics=(Metric("held_steps", "", bound=Bound(below=1.0)),))  # fmt: skip
+    sc = Scenario(
+        title="faults",
+        spec=CYLINDER_SPEC,
+        duration=0.6,
+        metrics=(Metric("held_steps", "", bound=Bound(below=1.0)),),
+    )
     held = figures(log, model, sc)[0]
     assert held.measured == 5 and held.passed is False and held.bound == "< 1 steps"
 
@@ -185,10 +191,20 @@ def test_simulate_exits_1_when_a_bound_is_not_met_and_writes_everything(tmp_path
     )
     out = tmp_path / "out"
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "cli.py"), "simulate", "--scenario", str(path), "--out",
-         str(out)],
-        capture_output=True, text=True, check=False, cwd=tmp_path,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(ROOT / "cli.py"),
+            "simulate",
+            "--scenario",
+            str(path),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 1, proc.stderr
     assert "BOUND NOT MET: no deviation at all" in proc.stderr
     assert "[" not in proc.stderr.split("BOUND")[0]  # no progress bar on a pipe
@@ -237,3 +253,19 @@ def test_a_scenario_is_refused_on_another_spec() -> None:
         simulate(ROOT / "specs/examples/panda_press.yaml", scenario_path(1))
     sc = replace(load_scenario(scenario_path(1)), modes={})
     assert simulate(_model(), sc, backend="casadi", duration=0.05).t.size == 50
+
+
+def test_a_surface_taken_away_is_a_loss_of_contact() -> None:
+    from runtime.api import make_plant_for, prepare, run_prepared
+
+    path = ROOT / "specs/examples/scenarios/panda_press.yaml"
+    lost = Fault("surface", "remove", 4.0, 4.3, loc=Location("test"), object="table")
+    model, sc = prepare(None, path)
+    sc = replace(sc.shortened(5.0), faults=(lost,))
+    plant = make_plant_for(model, sc)
+    log = run_prepared(model, sc, "casadi", plant=plant)
+    force = log.f_contact[:, 2]
+    assert (force[3500:4000] > 9.0).all()  # pressing before
+    assert not force[4005:4300].any()  # nothing to press on
+    assert (force[4700:] > 5.0).all()  # the pad is back on the mat
+    assert plant.model.geom("surface_table_geom").conaffinity == 1  # put back after the run
