@@ -18,7 +18,7 @@ from runtime.loop import RunLog
 from runtime.plots import plot_run
 from runtime.progress import Progress
 from runtime.report import RunSummary, write_report, write_summary
-from runtime.scenario import EXAMPLE_SCENARIOS, EXPERIMENTS, Scenario
+from runtime.scenario import EXPERIMENTS, Scenario
 from runtime.scenario_read import load_scenario
 
 __all__ = ["BUILD_CACHE", "simulate"]
@@ -212,6 +212,3 @@ def cmd_examples(args: argparse.Namespace) -> int:
         print(f"{index}: bounds not met in {', '.join(failed)}", file=sys.stderr)
         return 1
     return 0
-
-
-DEFAULT_EXAMPLES = EXAMPLE_SCENARIOS

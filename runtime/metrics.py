@@ -44,7 +44,7 @@ def _num(x: float) -> str:
     return f"{x:.4g}"
 
 
-class _Run:
+class RunView:
     """One log, its model and scenario: what every metric needs."""
 
     def __init__(self, log: RunLog, model: Model, sc: Scenario) -> None:
@@ -112,7 +112,7 @@ def _scaled(metric: Metric, base: str) -> tuple[float, str]:
 # ---- errors and forces ---------------------------------------------------------------------------
 
 
-def error(r: _Run, mt: Metric) -> Figure:
+def error(r: RunView, mt: Metric) -> Figure:
     i, sel = r.row(mt), r.sel(mt)
     scale, unit = _scaled(mt, "m" if r.linear(i) else "rad")
     e = r.log.y[sel, i] - r.log.y_d[sel, i]
@@ -142,7 +142,7 @@ def vkc_point(model: Model, task: str, coords: np.ndarray) -> np.ndarray:
     return p
 
 
-def tool_points(r: _Run, task: str, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def tool_points(r: RunView, task: str, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """o2 in o1 where the outputs are (y) and where the set-points put it (y_d); the task's
     coordinates that are no output as the loop closure has them (χ_f)."""
     log, model = r.log, r.model
@@ -158,7 +158,7 @@ def tool_points(r: _Run, task: str, sel: np.ndarray) -> tuple[np.ndarray, np.nda
     return vkc_point(model, task, actual), vkc_point(model, task, wanted)
 
 
-def tool_error(r: _Run, mt: Metric) -> Figure:
+def tool_error(r: RunView, mt: Metric) -> Figure:
     task = mt.task or r.model.spec.loop_tasks[0].name
     scale, unit = _scaled(mt, "mm")
     p, p_d = tool_points(r, task, r.sel(mt))
@@ -166,7 +166,7 @@ def tool_error(r: _Run, mt: Metric) -> Figure:
     return _judge(mt, f"{mt.stat} tool position error ({task})", _stat(e, mt.stat), mt.target, unit)
 
 
-def force(r: _Run, mt: Metric) -> Figure:
+def force(r: RunView, mt: Metric) -> Figure:
     i, sel = r.row(mt), r.sel(mt)
     unit = "N" if r.linear(i) else "N·m"
     value = _stat(r.force(mt.source)[sel, i], mt.stat)
@@ -174,7 +174,7 @@ def force(r: _Run, mt: Metric) -> Figure:
     return _judge(mt, f"{mt.stat} of τ_{mt.output.name} ({mt.source})", value, mt.target, unit)
 
 
-def force_error(r: _Run, mt: Metric) -> Figure:
+def force_error(r: RunView, mt: Metric) -> Figure:
     i, sel = r.row(mt), r.sel(mt)
     unit = "N" if r.linear(i) else "N·m"
     e = r.force(mt.source)[sel, i] - r.log.tau_y_d[sel, i]
@@ -183,7 +183,7 @@ def force_error(r: _Run, mt: Metric) -> Figure:
     return _judge(mt, name, _stat(e, mt.stat), mt.target, unit)
 
 
-def settling_time(r: _Run, mt: Metric) -> Figure:
+def settling_time(r: RunView, mt: Metric) -> Figure:
     """From ``since`` (default: the window's start), how long until |τ − τ_y,d| stays within
     the tolerance to the window's end (NaN: it never does)."""
     i, sel = r.row(mt), r.sel(mt)
@@ -204,7 +204,7 @@ def settling_time(r: _Run, mt: Metric) -> Figure:
     return _judge(mt, name, value, None, "s")
 
 
-def tool_motion(r: _Run, mt: Metric) -> Figure:
+def tool_motion(r: RunView, mt: Metric) -> Figure:
     sel = r.sel(mt)
     scale, unit = _scaled(mt, "mm")
     tool = r.log.tool[sel]
@@ -225,7 +225,7 @@ def static_prediction(log: RunLog, sel: np.ndarray) -> np.ndarray:
     return ratio * (c_y @ f)
 
 
-def static_displacement(r: _Run, mt: Metric) -> Figure:
+def static_displacement(r: RunView, mt: Metric) -> Figure:
     i, sel, log = r.row(mt), r.sel(mt), r.log
     disp = (log.y[sel] - log.y_d[sel]).mean(0)
     pred = static_prediction(log, sel)
@@ -239,7 +239,7 @@ def static_displacement(r: _Run, mt: Metric) -> Figure:
     )
 
 
-def stiffness(r: _Run, mt: Metric) -> Figure:
+def stiffness(r: RunView, mt: Metric) -> Figure:
     """(f + τ_y,d)/(y − y_d) against eq. 27's (1 − w)/(w 𝔆_y,ii), of the window's means; or
     ``along`` it, block by block (``every`` s, default 0.5 s: a contact's force is only right
     on average), the block that departs most from its own prediction."""
@@ -268,7 +268,7 @@ def stiffness(r: _Run, mt: Metric) -> Figure:
     return _judge(mt, name, k_meas[worst], k_pred[worst], unit)
 
 
-def damper_velocity(r: _Run, mt: Metric) -> Figure:
+def damper_velocity(r: RunView, mt: Metric) -> Figure:
     """The slope of y in the window against eq. 28: ẏ = K_p w (𝔆_y f)_i."""
     i, sel, log = r.row(mt), r.sel(mt), r.log
     vel = float(np.polyfit(log.t[sel], log.y[sel, i], 1)[0])
@@ -284,7 +284,7 @@ def damper_velocity(r: _Run, mt: Metric) -> Figure:
     )
 
 
-def time_constant(r: _Run, mt: Metric) -> Figure:
+def time_constant(r: RunView, mt: Metric) -> Figure:
     """The free return of an impedance output, e(t) = e0 exp(−t/τ) fitted log-linearly, against
     eq. 25 with no force: τ = 1/((1 − w) K_p)."""
     i, sel, log = r.row(mt), r.sel(mt), r.log
@@ -298,7 +298,7 @@ def time_constant(r: _Run, mt: Metric) -> Figure:
     return _judge(mt, f"time constant of {mt.output.name}", float(-1.0 / slope), float(pred), "s")
 
 
-def time_lag(r: _Run, mt: Metric) -> Figure:
+def time_lag(r: RunView, mt: Metric) -> Figure:
     """The delay s [s], up to 2 s, that best aligns y(t) with y_d(t − s), against eq. 25 with
     zero force: w/((1 − w) K_p)."""
     i, sel, log = r.row(mt), r.sel(mt), r.log
@@ -321,11 +321,11 @@ def time_lag(r: _Run, mt: Metric) -> Figure:
 # ---- limits and status ---------------------------------------------------------------------------
 
 
-def joint_rate(r: _Run, mt: Metric) -> Figure:
+def joint_rate(r: RunView, mt: Metric) -> Figure:
     return _limit(mt, joint_rate_figure(r.log, r.model, r.sel(mt)))
 
 
-def joint_margin(r: _Run, mt: Metric) -> Figure:
+def joint_margin(r: RunView, mt: Metric) -> Figure:
     return _limit(mt, joint_margin_figure(r.log, r.model, r.sel(mt)))
 
 
@@ -337,7 +337,7 @@ def _limit(mt: Metric, fig: Figure) -> Figure:
     return Figure(judged.name, fig.measured, None, fig.unit, judged.bound, passed)
 
 
-def held_steps(r: _Run, mt: Metric) -> Figure:
+def held_steps(r: RunView, mt: Metric) -> Figure:
     sel = r.sel(mt)
     count = float(np.count_nonzero(r.log.status[sel] & int(HOLDS)))
     return _judge(mt, "steps the controller held (a HOLDS status bit)", count, None, "steps")
@@ -366,7 +366,7 @@ def joint_margin_figure(log: RunLog, model: Model, sel: np.ndarray | None = None
     return Figure(name, margin, None, "rad", "> 0 (no JOINT_LIMIT)", margin > 0.0)
 
 
-KINDS: dict[str, Callable[[_Run, Metric], Figure]] = {
+KINDS: dict[str, Callable[[RunView, Metric], Figure]] = {
     "error": error,
     "tool_error": tool_error,
     "force": force,
@@ -409,7 +409,7 @@ def figures(log: RunLog, model: Model, sc: Scenario) -> list[Figure]:
                 None,
             )
         ]
-    run = _Run(log, model, sc)
+    run = RunView(log, model, sc)
     out = []
     for mt in sc.metrics:
         fig = KINDS[mt.kind](run, mt)

@@ -91,7 +91,7 @@ def _forces(log: RunLog, model: Model, sc: Scenario, out: Path) -> Path:
 
 
 def _path(log: RunLog, model: Model, sc: Scenario, out: Path) -> Path:
-    from runtime.metrics import _Run, tool_points
+    from runtime.metrics import RunView, tool_points
 
     fig = plt.figure(figsize=(10, 4.5))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
@@ -99,7 +99,7 @@ def _path(log: RunLog, model: Model, sc: Scenario, out: Path) -> Path:
     obj = model.spec.object(task.o1)
     world_o1 = np.eye(4) if obj is None else obj.pose.matrix()
     everything = np.ones(log.t.size, dtype=bool)
-    _, wanted = tool_points(_Run(log, model, sc), task.name, everything)
+    _, wanted = tool_points(RunView(log, model, sc), task.name, everything)
     wanted_world = wanted @ world_o1[:3, :3].T + world_o1[:3, 3]
     ax.plot(log.tool[:, 0], log.tool[:, 1], log.tool[:, 2], lw=1.5, label="tool")
     ax.plot(

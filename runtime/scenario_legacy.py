@@ -132,8 +132,8 @@ def load_legacy(path: Path, root: Node) -> Scenario:
         modes={ref.name: mode for ref, mode in modes},
         mode_locs={ref.name: ref.loc for ref, _ in modes},
         sensing=sensing,
-        setpoints=_profiles(positions, m),
-        forces=_profiles(forces, m),
+        setpoints=_profiles(positions),
+        forces=_profiles(forces),
         switches=tuple(switches),
         pushes=tuple(pushes),
         hands=tuple(hands),
@@ -161,5 +161,5 @@ def _start(node: Node, key: str) -> float:
     return as_float(start, f"{key}.start")
 
 
-def _profiles(by_output: dict[str, list[Segment]], m: Mapping) -> tuple[Profile, ...]:
+def _profiles(by_output: dict[str, list[Segment]]) -> tuple[Profile, ...]:
     return tuple(Profile(Ref(name, segs[0].loc), tuple(segs)) for name, segs in by_output.items())

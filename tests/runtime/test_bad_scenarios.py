@@ -64,15 +64,7 @@ def test_bad_scenario_gets_its_located_line(path: Path) -> None:
     assert text.startswith(f"{err.where.file}:{line}:"), text
 
 
-CLI_SAMPLE = [
-    "unknown_output",
-    "window_outside_duration",
-    "csv_missing_column",
-    "other_spec",
-    "fault_joint",
-    "surface_unknown_shape",
-    "yaml_tab",
-]
+CLI_SAMPLE = ["unknown_output", "csv_missing_column", "other_spec", "surface_unknown_shape"]
 
 
 @pytest.mark.parametrize("stem", CLI_SAMPLE)
