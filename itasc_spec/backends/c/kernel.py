@@ -3,8 +3,8 @@
 CasADi's code generator emits, besides the evaluation function, reference counting, sparsity
 tables (``static const``), name tables, export macros and null checks on every argument. The
 capsule needs only the straight-line evaluation, so this module asks CasADi for the code,
-keeps the body of the one evaluation function and its scalar helpers, and checks that what is
-left uses nothing but ``<math.h>``. Anything unexpected is an error, never passed through.
+keeps the body of the one evaluation function with its scalar helpers written out inline, and
+checks that what is left uses nothing but ``<math.h>``. Anything unexpected is an error, never passed through.
 """
 
 from __future__ import annotations
@@ -23,18 +23,22 @@ class KernelError(GeneratorError):
     """CasADi emitted something the embedded rules do not allow (or this module does not know)."""
 
 
-# CasADi's scalar helpers that an SX Function may call, as plain C99 (prefix, type {r}, literal
-# suffix {f} and the math functions' suffix {f} substituted).
-_AUX = {
-    "casadi_sq": "{r} {p}_sq({r} x) {{ return x * x; }}",
-    "casadi_fabs": "{r} {p}_fabs({r} x) {{ return fabs{f}(x); }}",
+# CasADi's scalar helpers that an SX Function may call, written out where they are called as
+# the same operations (so the compiler sees them inline; a call would also clobber every live
+# floating-point register): x*x, the math functions, and sign's comparisons. Their operands are
+# work variables or literals, never expressions.
+_OPERAND = r"(a\d+|[-+]?[\d.]+(?:[eE][-+]?\d+)?)"
+_AUX: dict[str, tuple[re.Pattern[str], str]] = {
+    "casadi_sq": (re.compile(rf"\bcasadi_sq\({_OPERAND}\)"), r"(\1*\1)"),
+    "casadi_fabs": (re.compile(rf"\bcasadi_fabs\({_OPERAND}\)"), r"fabs(\1)"),
     "casadi_sign": (
-        "{r} {p}_sign({r} x) {{ return x < 0.0{f} ? -1.0{f} : (x > 0.0{f} ? 1.0{f} : x); }}"
+        re.compile(rf"\bcasadi_sign\({_OPERAND}\)"),
+        r"(\1<0.0?-1.0:(\1>0.0?1.0:\1))",
     ),
-    "casadi_fmax": "{r} {p}_fmax({r} x, {r} y) {{ return fmax{f}(x, y); }}",
-    "casadi_fmin": "{r} {p}_fmin({r} x, {r} y) {{ return fmin{f}(x, y); }}",
+    "casadi_fmax": (re.compile(rf"\bcasadi_fmax\({_OPERAND},{_OPERAND}\)"), r"fmax(\1,\2)"),
+    "casadi_fmin": (re.compile(rf"\bcasadi_fmin\({_OPERAND},{_OPERAND}\)"), r"fmin(\1,\2)"),
 }
-# What a kernel body may name besides its locals aNNN, arg, res, iw, w and the helpers above.
+# What a kernel body may name besides its locals aNNN, arg, res, iw and w.
 _MATH = {
     "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh",
     "acosh", "atanh", "exp", "log", "log1p", "expm1", "sqrt", "pow", "fabs", "floor", "ceil",
@@ -71,7 +75,7 @@ class Kernel:
     """
 
     function: str  # the kernel's C name
-    source: str  # prototypes and definitions: helpers, then the kernel
+    source: str  # the kernel's prototype and definition (the dispatcher's and its pieces')
     sz_arg: int
     sz_res: int
     sz_iw: int  # as the generated code reports them (SX code keeps its scalars in locals)
@@ -179,18 +183,13 @@ def _single(f: ca.Function, prefix: str, real: str = "double") -> Kernel:
     body = _DOUBLE_CONDITION.sub(r"(\1!=0.0?", body)
     body = _DOUBLE_NOT.sub(r"(\1==0.0)", body)
     body = _DOUBLE_LOGIC.sub(r"(\1!=0.0\2\3!=0.0)", body)
-    helpers = []
-    suffix = "f" if real == "float" else ""
-    for name, definition in _AUX.items():
+    for name, (pattern, replacement) in _AUX.items():
+        body = pattern.sub(replacement, body)
         if f"{name}(" in body:
-            short = name.removeprefix("casadi_")
-            body = body.replace(f"{name}(", f"{prefix}_{short}(")
-            helper = definition.format(p=prefix, r=real, f=suffix)
-            proto = helper.split(" {", 1)[0] + ";"
-            helpers.append(f"{proto}\n{helper}\n")
+            raise KernelError(f"CasADi's {name} called on an operand this module cannot read")
     if real == "float":
         body = to_float(body)
-    _check_body(body, prefix, real)
+    _check_body(body, real)
     if not body.rstrip().endswith("return 0;"):
         raise KernelError("the kernel body does not end with 'return 0;'")
     head, _, _ = body.rstrip().rpartition("return 0;")
@@ -202,7 +201,7 @@ def _single(f: ca.Function, prefix: str, real: str = "double") -> Kernel:
         raise KernelError(f"unexpected arg/res work sizes {work} for {f.n_in()}/{f.n_out()}")
     fn = f"{prefix}_kernel"
     params = f"const {real} *const *arg, {real} *const *res, int *iw, {real} *w"
-    source = "".join(helpers) + f"int {fn}({params});\n" + f"int {fn}({params}) {{\n{body}}}\n"
+    source = f"int {fn}({params});\n" + f"int {fn}({params}) {{\n{body}}}\n"
     version = ca.CasadiMeta.version()
     return Kernel(
         fn,
@@ -223,10 +222,9 @@ def _signature(f: ca.Function) -> str:
     return str(f).removesuffix(f" {f.class_name()}")
 
 
-def _check_body(body: str, prefix: str, real: str = "double") -> None:
+def _check_body(body: str, real: str = "double") -> None:
     math = {f"{n}f" for n in _MATH} if real == "float" else _MATH
     allowed = math | _KEYWORDS | {"arg", "res", "iw", "w", "mem"}
-    allowed |= {f"{prefix}_{n.removeprefix('casadi_')}" for n in _AUX}
     names = set(re.findall(r"\b[A-Za-z_]\w*", _ANY_LITERAL.sub("0", body)))
     unknown = sorted(n for n in names if n not in allowed and not re.fullmatch(r"a\d+", n))
     if unknown:
