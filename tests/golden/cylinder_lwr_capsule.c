@@ -1,15 +1,15 @@
 /* ---- part 2: capsule --------------------------------------------------------------------- */
 #if !defined(CYLINDER_LWR_PART) || CYLINDER_LWR_PART == 0
 
-int cylinder_lwr_finite(const cylinder_lwr_num *x, int n);
-int cylinder_lwr_finite(const cylinder_lwr_num *x, int n) {
-    /* x - x is 0 for a finite x and NaN for NaN/Inf (NaN == 0 is false); no branches */
-    int ok = 1;
+static int cylinder_lwr_finite(const cylinder_lwr_num *x, int n) {
+    /* x - x is 0 for a finite x and NaN for NaN/Inf, and a sum with a NaN term is NaN: the
+     * sum is 0 exactly when every x[i] is finite; no branches */
+    cylinder_lwr_num sum = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        ok &= x[i] - x[i] == 0;
+        sum += x[i] - x[i];
     }
-    return ok;
+    return sum == 0;
 }
 
 cylinder_lwr_params cylinder_lwr_default_params(void) {
@@ -170,8 +170,7 @@ int cylinder_lwr_params_refusal(const cylinder_lwr_params *p, const char **why) 
     return -1;
 }
 
-int cylinder_lwr_check_params(const cylinder_lwr_params *p);
-int cylinder_lwr_check_params(const cylinder_lwr_params *p) {
+static int cylinder_lwr_check_params(const cylinder_lwr_params *p) {
     return cylinder_lwr_params_refusal(p, 0) < 0 ? CYLINDER_LWR_OK : CYLINDER_LWR_INVALID_PARAMS;
 }
 
@@ -213,8 +212,7 @@ void cylinder_lwr_get_state(const cylinder_lwr_controller *c, cylinder_lwr_num q
     }
 }
 
-void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out);
-void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
+static void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
     c->arg[0] = in->q;
     c->arg[1] = c->q_cmd;
     c->arg[2] = in->tau_ext;
@@ -246,8 +244,7 @@ void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in
 }
 
 /* status bits of a kernel result in out */
-int cylinder_lwr_check(const cylinder_lwr_outputs *out);
-int cylinder_lwr_check(const cylinder_lwr_outputs *out) {
+static int cylinder_lwr_check(const cylinder_lwr_outputs *out) {
     int status = CYLINDER_LWR_OK;
     int t;
     for (t = 0; t < CYLINDER_LWR_NT; ++t) {
@@ -269,8 +266,7 @@ int cylinder_lwr_check(const cylinder_lwr_outputs *out) {
 }
 
 /* a held step: q_cmd and chi_f from the (unchanged) state, zero velocities */
-void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_outputs *out);
-void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_outputs *out) {
+static void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_outputs *out) {
     int i;
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         out->q_cmd[i] = c->q_cmd[i];
@@ -339,8 +335,7 @@ int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const cylinder_lwr_num q
 }
 
 /* 1 if some |x[i]| is above bound[i] (NaN is not) */
-int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num *bound, int n);
-int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num *bound, int n) {
+static int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num *bound, int n) {
     int i, out = 0;
     for (i = 0; i < n; ++i) {
         out |= fabs(x[i]) > bound[i];
@@ -349,8 +344,7 @@ int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num *bound
 }
 
 /* the outputs a held or refused step does not compute: NaN */
-void cylinder_lwr_not_computed(cylinder_lwr_outputs *out);
-void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
+static void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
     int i;
     for (i = 0; i < CYLINDER_LWR_NT; ++i) {
         out->closure_residual[i] = (cylinder_lwr_num)NAN;
@@ -379,8 +373,7 @@ void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
 
 /* a step of a controller cylinder_lwr_init has not accepted: no state to hold, so q_cmd = q (stand
  * still where the robot is), zero velocities, everything else NaN */
-void cylinder_lwr_refuse(const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out);
-void cylinder_lwr_refuse(const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
+static void cylinder_lwr_refuse(const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
     int i;
     cylinder_lwr_not_computed(out);
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {

@@ -46,8 +46,11 @@ def test_sources_are_embedded_clean(built: Built) -> None:
         includes = re.findall(r"#\s*include\s*(\S+)", code)
         assert set(includes) <= {"<math.h>", f'"{name}.h"'}, includes
         code = re.sub(r'"[^"\n]*"', '""', code)
-        for word in ("malloc", "calloc", "realloc", "free", "alloca", "static", "goto"):
+        for word in ("malloc", "calloc", "realloc", "free", "alloca", "goto"):
             assert not re.search(rf"\b{word}\b", code), (path.name, word)
+        # static only for functions (internal linkage), never a static variable
+        for decl in re.findall(r"\bstatic\b[^;{]*", code):
+            assert re.fullmatch(r"static (?:int|void|\w+_num) \w+\([^)]*\) ", decl), decl
         for decl in re.findall(r"\b(?:double|int)\s+\**\s*\w+\s*\[([^\]]*)\]", code):
             assert re.fullmatch(r"[0-9A-Z_ *+?:>()]+", decl), (path.name, decl)  # no VLA
     # no data or bss symbols in the object (no mutable globals or statics), no unbounded stack
