@@ -23,31 +23,29 @@ class RobotKinematics:
 def robot_kinematics(
     chain: list[ChainJoint], q: ca.SX, base: np.ndarray, tool: np.ndarray | None
 ) -> RobotKinematics:
-    """Chain joints root → tip (fixed ones included); ``q`` holds the movable ones in order."""
-    t = se3.sx(base)
-    columns_world: list[tuple[str, ca.SX, ca.SX, ca.SX]] = []  # kind, axis_w, point_w
-    k = 0
-    for joint in chain:
-        t = se3.compose(t, se3.sx(joint.origin))
-        if joint.kind == "fixed":
-            continue
-        axis_local = se3.sx(joint.axis.reshape(3, 1))
-        axis_w = ca.mtimes(se3.rotation(t), axis_local)
-        columns_world.append((joint.kind, axis_w, se3.translation(t), q[k]))
-        t = se3.compose(t, _motion(joint, axis_local, q[k]))
-        k += 1
-    if tool is not None:
-        t = se3.compose(t, se3.sx(tool))
-    rot_t = se3.rotation(t).T
-    p_o2 = se3.translation(t)
-    cols = []
-    for kind, axis_w, point_w, _ in columns_world:
-        if kind == "revolute":
-            lin_w = ca.cross(axis_w, p_o2 - point_w)
-            cols.append(ca.vertcat(ca.mtimes(rot_t, lin_w), ca.mtimes(rot_t, axis_w)))
-        else:
-            cols.append(ca.vertcat(ca.mtimes(rot_t, axis_w), ca.SX.zeros(3, 1)))
-    return RobotKinematics(pose=t, jacobian=ca.horzcat(*cols))
+    """Chain joints root → tip (fixed ones included); ``q`` holds the movable ones in order.
+
+    T_fi_o2 (fi: the frame of joint i after its motion, in which its axis a_i is given) is
+    accumulated from the o2 end, so that J_r's column i, Ad(T_o2_fi) applied to the joint's
+    unit twist, is [R_fiᵀ (a_i × p_fi); R_fiᵀ a_i] (revolute) or [R_fiᵀ a_i; 0] (prismatic)
+    with (R_fi, p_fi) = T_fi_o2: the partial products are the pose's own, and no column needs
+    rotating into o2 afterwards."""
+    tail = se3.sx(tool if tool is not None else np.eye(4))  # T_fi_o2, from the tip back
+    k = sum(joint.kind != "fixed" for joint in chain)
+    cols: list[ca.SX] = [ca.SX()] * k
+    for joint in reversed(chain):
+        if joint.kind != "fixed":
+            k -= 1
+            axis = se3.sx(joint.axis.reshape(3, 1))
+            rot_t = se3.rotation(tail).T
+            if joint.kind == "revolute":
+                lin = ca.mtimes(rot_t, ca.cross(axis, se3.translation(tail)))
+                cols[k] = ca.vertcat(lin, ca.mtimes(rot_t, axis))
+            else:
+                cols[k] = ca.vertcat(ca.mtimes(rot_t, axis), ca.SX.zeros(3, 1))
+            tail = se3.compose(_motion(joint, axis, q[k]), tail)
+        tail = se3.compose(se3.sx(joint.origin), tail)
+    return RobotKinematics(pose=se3.compose(se3.sx(base), tail), jacobian=ca.horzcat(*cols))
 
 
 def _motion(joint: ChainJoint, axis: ca.SX, qi: ca.SX) -> ca.SX:
