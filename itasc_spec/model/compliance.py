@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import casadi as ca
 
-from itasc_spec.model import se3
 from itasc_spec.model.linalg import solve
 
 
@@ -44,10 +43,13 @@ def congruence(m: ca.SX, c: ca.SX) -> ca.SX:
     return out
 
 
-def feature_compliance(j_vkc: ca.SX, compliance_o1: ca.SX, t_o2_o1: ca.SX) -> ca.SX:
+def feature_compliance(j_spatial: ca.SX, compliance_o1: ca.SX) -> ca.SX:
     """𝔆_f = J_f⁻¹ Ad(T_o2_o1) 𝔆_o1 Ad(T_o2_o1)ᵀ J_f⁻ᵀ: o1's compliance moved to o2 (eq. 15),
-    then to the feature coordinates (eq. 17); the sign of J_f = −J_vkc cancels."""
-    m = solve(j_vkc, se3.adjoint(t_o2_o1))  # J⁻¹ Ad: 6×6, once
+    then to the feature coordinates (eq. 17); the sign of J_f = −J_vkc cancels. J_vkc⁻¹
+    Ad(T_o2_o1) is the inverse of the VKC's Jacobian in o1 (``j_spatial``,
+    :func:`~itasc_spec.model.vkc.vkc_spatial_jacobian`), sparse, so the congruence is taken
+    through it directly."""
+    m = solve(j_spatial, ca.SX.eye(j_spatial.shape[0]))
     return congruence(m, symmetric_part(compliance_o1))
 
 

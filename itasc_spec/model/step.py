@@ -26,6 +26,7 @@ from itasc_spec.model.startup import (
     seed_count,
     startup_function,
 )
+from itasc_spec.model.vkc import vkc_spatial_jacobian
 from itasc_spec.model.vkc_structure import VkcDefect, vkc_defects
 from itasc_spec.robots import read_urdf
 from itasc_spec.spec.schema import Spec, TaskSpec
@@ -135,7 +136,8 @@ class Model:
                 row += 1
             obj = self.spec.object(task.o1)
             if obj is not None and task_rows:
-                c_f = feature_compliance(j_vkc, s[compliance_input(obj.name)], se3.inverse(t_rob))
+                j_s = vkc_spatial_jacobian(prims, chi)
+                c_f = feature_compliance(j_s, s[compliance_input(obj.name)])
                 env_blocks.append((task_rows, c_f[task_coord_idx, task_coord_idx]))
         a = ca.vertcat(*a_rows)
         c_y = output_compliance(a, joint_compliance(s["joint_stiffness"]))

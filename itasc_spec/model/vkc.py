@@ -38,3 +38,20 @@ def vkc_pose_and_jacobian(prims: Sequence[PrimitiveType], chi: ca.SX) -> tuple[c
             cols[i] = ca.vertcat(ca.mtimes(rot_t, axis), ca.SX.zeros(3, 1))
         tail = se3.compose(poses[i], tail)
     return tail, ca.horzcat(*cols)
+
+
+def vkc_spatial_jacobian(prims: Sequence[PrimitiveType], chi: ca.SX) -> ca.SX:
+    """J_s = Ad(T_o1_o2(χ)) J_vkc (6×6): the same twist of o2 w.r.t. o1, expressed in o1 and
+    about o1's origin. Column i is Ad(T_o1_f(i-1)) ξ_i with T_o1_f(i-1) = P_1 ⋯ P_(i-1),
+    accumulated from the o1 end: sparse where J_vkc is dense (its first columns)."""
+    head = se3.homogeneous(ca.SX.eye(3), ca.SX.zeros(3, 1))  # T_o1_f(i-1), from i = 1
+    cols: list[ca.SX] = []
+    for i, prim in enumerate(prims):
+        axis = ca.mtimes(se3.rotation(head), se3.unit(prim.axis))
+        if prim.is_rotation:
+            # Ad(T) [0; a] = [p × R a; R a]
+            cols.append(ca.vertcat(ca.cross(se3.translation(head), axis), axis))
+        else:
+            cols.append(ca.vertcat(axis, ca.SX.zeros(3, 1)))
+        head = se3.compose(head, primitive_pose(prim, chi[i]))
+    return ca.horzcat(*cols)

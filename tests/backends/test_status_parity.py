@@ -234,11 +234,13 @@ def test_one_hostile_sequence_gives_the_same_status_and_outputs(
         "CLOSURE_NOT_CONVERGED",
         "NONFINITE_RESULT",
         "IMPLAUSIBLE_RESULT",
-        "VELOCITY_LIMIT",
         "JOINT_LIMIT",
     ]
     if key == "axis":  # r = 0 at nominal_q: J_f singular there
         wanted += ["SINGULAR_JF", "SINGULAR_A"]
+    else:  # the set-point jump; at r = 0 whether a step lands between the velocity limit
+        # and the implausible bound depends on the rounding at the singularity
+        wanted += ["VELOCITY_LIMIT"]
     assert all(bits[b] > 0 for b in wanted), bits
     assert 0 < rig.held < rig.steps, (rig.held, rig.steps)
     assert max(rig.worst.values()) <= max(TOL.values()), rig.worst

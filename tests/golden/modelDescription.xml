@@ -261,7 +261,7 @@
       causality="input"
       variability="continuous"
       description="desired outputs: cyl.beta">
-      <Real start="-8.04559997112e-36" unit="rad"/>
+      <Real start="-1.10636501903e-36" unit="rad"/>
     </ScalarVariable>
     <!-- 20 -->
     <ScalarVariable
