@@ -94,17 +94,25 @@ def test_velocity_limits_from_the_spec_override_the_urdf(tmp_path: Path) -> None
 def test_singular_jf_at_r_zero(built_all: dict[str, Built]) -> None:
     b = built_all["axis"]
     q0 = np.array(b.model.spec.robot.nominal_q)
-    # exactly on the axis: the closure lands on r = 0 (or fails to converge there) and the step's
-    # results are not finite, or not converged: either way held, state kept
+    # exactly on the axis: the closure lands on r = 0 to rounding (or fails to converge there);
+    # J_f is singular to working precision, so whether the step's results overflow is rounding:
+    # then held (non-finite, not converged or implausible), state kept; else taken, the damped
+    # solution bounded. Either way flagged.
     c = b.lib.controller()
     assert Status.SINGULAR_JF in c.status
-    assert c.status & (Status.CLOSURE_NOT_CONVERGED | Status.NONFINITE_RESULT)
-    np.testing.assert_array_equal(c.chi_f, b.model.warm_start())
+    if c.status & (Status.CLOSURE_NOT_CONVERGED | Status.NONFINITE_RESULT):
+        np.testing.assert_array_equal(c.chi_f, b.model.warm_start())
+    else:
+        assert abs(c.chi_f[2]) < 1e-12
     out = c.step(q0)
-    assert Status.SINGULAR_JF in Status(int(out["status"]))
-    assert Status(int(out["status"])) & HOLDS
-    np.testing.assert_array_equal(out["q_cmd_next"], q0)
-    assert not np.any(out["qdot_d"])
+    status = Status(int(out["status"]))
+    assert Status.SINGULAR_JF in status
+    if status & HOLDS:
+        np.testing.assert_array_equal(out["q_cmd_next"], q0)
+        assert not np.any(out["qdot_d"])
+    else:
+        limits = np.array([j.velocity for j in b.model.spec.robot.joints])
+        assert np.all(np.abs(out["qdot_d"]) <= limits), out["qdot_d"]
     # 5.5 µm from the axis: converges, flagged, taken
     q = q0 + 1e-5 * np.eye(b.model.n)[0]
     c = b.lib.controller()
