@@ -4,12 +4,36 @@
 then substitutes block by block with closed-form inverses of the 1×1, 2×2 and 3×3 diagonal
 blocks. ``solve_spd`` is an unrolled LDLᵀ for the symmetric positive definite systems of eqs. 8
 and 19. Both return the same values as ``casadi.solve`` up to rounding. ``hadamard_ratio``
-measures how near singular such a system is, from the same LDLᵀ.
+measures how near singular such a system is, from the same LDLᵀ; ``column_ratio`` the same
+for a square matrix, from the determinants of ``solve``'s blocks.
 """
 
 from __future__ import annotations
 
 import casadi as ca
+
+
+def _cofactors(a: ca.SX) -> ca.SX:
+    """The cofactor matrix of a 3×3 block."""
+    cof = ca.SX.zeros(3, 3)
+    for i in range(3):
+        for j in range(3):
+            r = [k for k in range(3) if k != i]
+            c = [k for k in range(3) if k != j]
+            minor = a[r[0], c[0]] * a[r[1], c[1]] - a[r[0], c[1]] * a[r[1], c[0]]
+            cof[i, j] = minor if (i + j) % 2 == 0 else -minor
+    return cof
+
+
+def _det_small(a: ca.SX) -> ca.SX:
+    """det of a 1×1, 2×2 or 3×3 block, as :func:`_inverse_small` computes it."""
+    n = a.shape[0]
+    if n == 1:
+        return a[0, 0]
+    if n == 2:
+        return a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+    cof = _cofactors(a)
+    return a[0, 0] * cof[0, 0] + a[0, 1] * cof[0, 1] + a[0, 2] * cof[0, 2]
 
 
 def _inverse_small(a: ca.SX) -> ca.SX:
@@ -18,18 +42,9 @@ def _inverse_small(a: ca.SX) -> ca.SX:
     if n == 1:
         return 1.0 / a
     if n == 2:
-        det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
         adj = ca.vertcat(ca.horzcat(a[1, 1], -a[0, 1]), ca.horzcat(-a[1, 0], a[0, 0]))
-        return adj / det
-    cof = ca.SX.zeros(3, 3)
-    for i in range(3):
-        for j in range(3):
-            r = [k for k in range(3) if k != i]
-            c = [k for k in range(3) if k != j]
-            minor = a[r[0], c[0]] * a[r[1], c[1]] - a[r[0], c[1]] * a[r[1], c[0]]
-            cof[i, j] = minor if (i + j) % 2 == 0 else -minor
-    det = a[0, 0] * cof[0, 0] + a[0, 1] * cof[0, 1] + a[0, 2] * cof[0, 2]
-    return cof.T / det
+        return adj / _det_small(a)
+    return _cofactors(a).T / _det_small(a)
 
 
 def _solve_block(a: ca.SX, b: ca.SX) -> ca.SX:
@@ -38,15 +53,25 @@ def _solve_block(a: ca.SX, b: ca.SX) -> ca.SX:
     return ca.solve(a, b)
 
 
-def solve(a: ca.SX, b: ca.SX) -> ca.SX:
-    """x with a x = b, using the block-triangular structure of ``a``'s structural nonzeros."""
+def _block_form(a: ca.SX) -> tuple[ca.SX, list[int], list[int], list[tuple[int, ...]]] | None:
+    """``a`` permuted to block-triangular form: (P a Q, rowperm, colperm, the diagonal blocks'
+    row and column ranges); None if a block is not square (structurally rank-deficient)."""
     a = ca.sparsify(a)
     nb, rowperm, colperm, rowblock, colblock, _, _ = a.sparsity().btf()
-    p = a[rowperm, colperm]
-    pb = b[rowperm, :]
     blocks = [(rowblock[k], rowblock[k + 1], colblock[k], colblock[k + 1]) for k in range(nb)]
     if any(r1 - r0 != c1 - c0 for r0, r1, c0, c1 in blocks):
+        return None
+    return a[rowperm, colperm], list(rowperm), list(colperm), blocks
+
+
+def solve(a: ca.SX, b: ca.SX) -> ca.SX:
+    """x with a x = b, using the block-triangular structure of ``a``'s structural nonzeros."""
+    form = _block_form(a)
+    if form is None:
         return ca.solve(a, b)  # structurally rank-deficient blocks: no shortcut
+    p, rowperm, colperm, blocks = form
+    nb = len(blocks)
+    pb = b[rowperm, :]
     upper = all(
         p[r0:r1, :c0].nnz() == 0 for r0, r1, c0, _ in blocks
     )  # zeros left of each diagonal block: block upper triangular
@@ -111,3 +136,27 @@ def hadamard_ratio(gram: ca.SX) -> ca.SX:
     for j, dj in enumerate(diag):
         ratio = ratio * (ca.fmax(dj, 0) / gram[j, j])
     return ca.sqrt(ratio)
+
+
+def determinant_magnitude(a: ca.SX) -> ca.SX:
+    """|det a| from the diagonal blocks of its block-triangular form, each block's determinant
+    as :func:`solve` computes it (so a Function that also solves with ``a`` shares them)."""
+    form = _block_form(a)
+    if form is None:
+        return ca.fabs(ca.det(a))
+    p, _, _, blocks = form
+    det = ca.SX(1)
+    for r0, r1, c0, c1 in blocks:
+        block = p[r0:r1, c0:c1]
+        det = det * (_det_small(block) if r1 - r0 <= 3 else ca.det(block))
+    return ca.fabs(det)
+
+
+def column_ratio(a: ca.SX) -> ca.SX:
+    """|det A| / Π ‖A_:,i‖ of a square A (its Hadamard ratio): 1 for orthogonal columns, 0 (or
+    NaN, for a zero column) when A is singular; in [0, 1] by Hadamard's inequality. The same
+    value as :func:`hadamard_ratio` of AᵀA, from A's own block-triangular form."""
+    norms = ca.SX(1)
+    for i in range(a.shape[1]):
+        norms = norms * ca.sumsqr(a[:, i])
+    return determinant_magnitude(a) / ca.sqrt(norms)

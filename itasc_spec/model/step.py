@@ -16,7 +16,7 @@ from itasc_spec.model.compliance import feature_compliance, joint_compliance, ou
 from itasc_spec.model.control import control_law, solve_joint_velocity
 from itasc_spec.model.forces import feature_forces, wrench_from_torques
 from itasc_spec.model.layout import Row, compliance_input, compliant_objects, rows_of
-from itasc_spec.model.linalg import hadamard_ratio, solve
+from itasc_spec.model.linalg import column_ratio, hadamard_ratio, solve
 from itasc_spec.model.robot import RobotKinematics, robot_kinematics
 from itasc_spec.model.signals import Signal, signals
 from itasc_spec.model.startup import (
@@ -153,7 +153,6 @@ class Model:
         qdot = solve_joint_velocity(
             a, ydot, s["joint_weights"], s["conflict_weights"], s["damping"]
         )
-        j_all = ca.densify(ca.vertcat(*jacobians))
         a_full = ca.densify(a)
         a_w = a_full / ca.repmat(s["joint_weights"].T, a_full.shape[0], 1)
         return {
@@ -168,9 +167,7 @@ class Model:
             "J_vkc": ca.vertcat(*jacobians),
             "A": a,
             # how near singular J_f is, per task, and the rows of A (the status checks)
-            "jf_ratio": ca.vertcat(
-                *[hadamard_ratio(ca.mtimes(j.T, j)) for j in ca.vertsplit(j_all, 6)]
-            ),
+            "jf_ratio": ca.vertcat(*[column_ratio(j) for j in jacobians]),
             "a_ratio": hadamard_ratio(ca.mtimes(a_w, a_full.T)),
         }
 
