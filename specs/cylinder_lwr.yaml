@@ -41,7 +41,10 @@ tasks:
 solver:
   joint_weights: 1
   damping: 0.01                  # λ of the damped least-squares solver
-  closure_iterations: 4
+  # Newton steps of the loop closure per control step, from the last step's χ_f: at 1 kHz,
+  # 3 reach rounding (4e-16) with joints at their velocity limits, 6e-10 at ten times them
+  # (docs/math.md); the residual is checked every step (CLOSURE_NOT_CONVERGED holds it)
+  closure_iterations: 3
 control:
   period: 0.001                  # [s], the LWR's 1 kHz FRI
   kp: 5.0                        # K_p [1/s] of every output that does not set its own

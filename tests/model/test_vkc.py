@@ -73,6 +73,10 @@ def test_loop_closure_from_nearby_warm_starts(spec_path) -> None:  # type: ignor
         )
         offset = np.where(rot, rng.uniform(-0.1, 0.1, rot.size), rng.uniform(-0.05, 0.05, rot.size))
         out = f(**{**base, "q": q, "q_cmd": q, "chi_f_guess": exact + offset})
+        # one step: far inside the closure tolerance (1e-6), so taken; the next step, warm
+        # started from it as a controller runs, at rounding (the spec's iterations: 3 or 4)
+        assert float(np.max(np.asarray(out["closure_residual"]))) <= 1e-8
+        out = f(**{**base, "q": q, "q_cmd": q, "chi_f_guess": out["chi_f"]})
         worst = max(worst, float(np.max(np.asarray(out["closure_residual"]))))
         np.testing.assert_allclose(np.asarray(out["chi_f"]).ravel(), exact, atol=1e-11, rtol=0)
     assert worst <= 1e-12, worst

@@ -138,9 +138,13 @@ def test_same_checks_under_sanitizers(built_all: dict[str, Built], key: str) -> 
         traj_inputs = [tuple(pair) for pair in traj.inputs]
         params, q0 = traj.params, traj.q0
     want_init, want_steps = replay(lib, params, q0, traj_inputs)
-    if key == "axis":
-        assert Status.SINGULAR_JF in Status(int(want_steps[0][0]["status"]))
-        assert Status(int(want_steps[0][0]["status"])) & HOLDS
+    if key == "axis":  # exactly on the axis: flagged, and held or taken by rounding (see
+        # test_c_status.test_singular_jf_at_r_zero): a taken step's velocities are bounded
+        first = want_steps[0][0]
+        assert Status.SINGULAR_JF in Status(int(first["status"]))
+        if not Status(int(first["status"])) & HOLDS:
+            limits = np.array([j.velocity for j in b.model.spec.robot.joints])
+            assert np.all(np.abs(first["qdot_d"]) <= limits), first["qdot_d"]
     else:
         assert want_init == traj.init_status
         for pair, again in zip(traj.outputs, want_steps, strict=True):

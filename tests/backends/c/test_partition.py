@@ -92,12 +92,13 @@ def test_generated_source_selects_units_with_the_part_macro() -> None:
         model.step_function(), manifest(model), config, startup=model.startup_function()
     )
     kernel, text = sources.kernel, sources.files["cylinder_lwr.c"]
-    assert kernel.parts == 5 and kernel.part_macro == "CYLINDER_LWR_PART"
+    parts = round(model.step_function().n_instructions() / 1000)  # pieces of about 1000
+    assert kernel.parts == parts > 1 and kernel.part_macro == "CYLINDER_LWR_PART"
     for k in range(kernel.parts):
         assert text.count(f"#if !defined(CYLINDER_LWR_PART) || CYLINDER_LWR_PART == {k}\n") == (
             1 if k else 4  # piece 0, the dispatcher, the start-up kernel, the capsule: unit 0
         )
-    assert "#define CYLINDER_LWR_NPARTS 5" in sources.files["cylinder_lwr.h"]
+    assert f"#define CYLINDER_LWR_NPARTS {parts}" in sources.files["cylinder_lwr.h"]
     assert kernel.sz_w >= kernel.n_link > 0
     one = generate_kernel(model.step_function(), "cylinder_lwr", 0)
     assert one.parts == 1 and "CYLINDER_LWR_PART" not in one.source
