@@ -4,7 +4,7 @@ accuracy table), measured in one run.
 - one step at the random-state corpus of the tests (1000 states per spec, cylinder and two-task
   spec): per output the normwise relative difference ‖float − double‖∞ / ‖double‖∞, median and
   worst, and the closure residual the float step reaches;
-- the closed loop of tests/c/embedded/closed_loop.c (300 steps, the robot follows q_cmd): the
+- the closed loop of benchmarks/boards/closed_loop.c (300 steps, the robot follows q_cmd): the
   float build on the host and, when the ARM toolchain and QEMU are installed, on the emulated
   Cortex-M4F, against the double build on the host; the double build on the Cortex-M7 too.
 
@@ -60,7 +60,7 @@ def closed_loop() -> dict[str, dict[str, float]]:
     """Per comparison (label → per output) the worst normwise difference over the steps."""
     import itasc_spec
     from itasc_spec.backends.c import CConfig, emit_and_build, load
-    from tests import embedded_support as es
+    from benchmarks import embedded_support as es
     from tests.conftest import CYLINDER_SPEC
 
     model = itasc_spec.load(CYLINDER_SPEC)
@@ -98,7 +98,7 @@ def closed_loop() -> dict[str, dict[str, float]]:
 
 
 def report(states: int) -> str:
-    from tests.embedded_support import FLOAT_BOUNDS
+    from benchmarks.embedded_support import FLOAT_BOUNDS
 
     errors, residuals = one_step(states)
     loops = closed_loop()
@@ -113,7 +113,7 @@ def report(states: int) -> str:
         f"| `closure_residual` [m, rad] | {np.median(residuals):.2g} | {max(residuals):.2g} "
         f"| {bound:.0e} |"
     )
-    lines += ["", f"closed loop, {STEPS} steps of tests/c/embedded/closed_loop.c: worst", ""]
+    lines += ["", f"closed loop, {STEPS} steps of benchmarks/boards/closed_loop.c: worst", ""]
     labels = list(loops)
     lines.append("| output | " + " | ".join(labels) + " | bound (float) |")
     lines.append("|---|" + "---|" * (len(labels) + 1))

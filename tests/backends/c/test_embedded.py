@@ -1,6 +1,6 @@
 """The generated C on two microcontrollers, emulated: a Cortex-M7 with a double FPU (QEMU's
 mps2-an500, the double build) and a Cortex-M4F with a single-precision FPU (mps2-an386, the
-float build), each running tests/c/embedded/closed_loop.c with newlib and semihosting for a few
+float build), each running benchmarks/boards/closed_loop.c with newlib and semihosting for a few
 hundred closed-loop steps, compared with the same driver on the host; and the footprint the
 manifest records. The boards need gcc-arm-none-eabi, libnewlib-arm-none-eabi and
 qemu-system-arm (.ci/run installs them); without them those tests skip and say why."""
@@ -17,7 +17,7 @@ import itasc_spec
 from itasc_spec.backends.c import CConfig, CLibrary, emit_and_build, load
 from itasc_spec.backends.c.footprint import TARGETS
 from itasc_spec.model import Model
-from tests import embedded_support as es
+from benchmarks import embedded_support as es
 from tests.conftest import CYLINDER_SPEC
 
 STEPS = 300  # closed-loop steps on each board (0.2-0.4 s of QEMU)

@@ -21,7 +21,7 @@ from itasc_spec.backends.c.config import HOLDS, STRICT_WARNINGS
 from itasc_spec.cli import main as cli_main
 from itasc_spec.model import Model
 from tests.conftest import CYLINDER_SPEC, ROOT, TWO_TASK_SPEC, random_state, ref_problem
-from tests.embedded_support import FLOAT_BOUNDS
+from benchmarks.embedded_support import FLOAT_BOUNDS
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)

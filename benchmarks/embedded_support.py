@@ -1,7 +1,8 @@
-"""The closed-loop driver tests/c/embedded/closed_loop.c on the host and on emulated Cortex-M
+"""The closed-loop driver benchmarks/boards/closed_loop.c on the host and on emulated Cortex-M
 boards (QEMU's mps2-an500 and mps2-an386, newlib with semihosting), and what it wrote.
 
-Shared by tests/backends/c/test_embedded.py and benchmarks/float_accuracy.py.
+Shared by benchmarks/float_accuracy.py and tests/backends/c/test_embedded.py (a benchmark
+imports nothing from tests/).
 """
 
 from __future__ import annotations
@@ -19,9 +20,7 @@ from itasc_spec.backends.c import CConfig, CLibrary
 from itasc_spec.backends.c.build import build_executable, run_tool
 from itasc_spec.backends.c.footprint import TARGETS, compile_objects
 from itasc_spec.model import Model
-from tests.conftest import TESTS
-
-DRIVER_DIR = TESTS / "c" / "embedded"
+DRIVER_DIR = Path(__file__).resolve().parent / "boards"  # the driver, start-up, linker script
 QEMU = "qemu-system-arm"
 # the boards' flags for the driver and start-up code: newlib's semihosting, our own start-up
 BOARD_LINK = ("-nostartfiles", "--specs=rdimon.specs", "-Wl,--gc-sections")
@@ -188,7 +187,7 @@ def max_rel(a: Run, b: Run, names: list[str]) -> dict[str, float]:
 # What single precision costs, as docs/c_backend.md's accuracy table documents it (the measured
 # worst, benchmarks/float_accuracy.py, with a margin of 2-5x): per output, the largest normwise
 # relative difference ‖float − double‖∞ / ‖double‖∞ of one step over the random-state corpus,
-# and over the 300 closed-loop steps of tests/c/embedded/closed_loop.c; the float closure
+# and over the 300 closed-loop steps of benchmarks/boards/closed_loop.c; the float closure
 # residual [m|rad], absolute.
 FLOAT_BOUNDS: dict[str, dict[str, float]] = {
     "one_step": {

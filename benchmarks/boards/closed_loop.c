@@ -1,5 +1,5 @@
 /* closed_loop.c: a generated controller in a closed loop, the same program on the host and on
- * the emulated Cortex-M boards (tests/backends/c/test_embedded.py).
+ * the emulated Cortex-M boards (tests/backends/c/test_embedded.py, benchmarks/float_accuracy.py).
  *
  * The robot follows the command: the q of step k is step k-1's q_cmd plus a disturbance read
  * from the input file. ed_names.h (written by the test) includes NAME.h and defines
