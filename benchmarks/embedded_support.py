@@ -20,6 +20,7 @@ from itasc_spec.backends.c import CConfig, CLibrary
 from itasc_spec.backends.c.build import build_executable, run_tool
 from itasc_spec.backends.c.footprint import TARGETS, compile_objects
 from itasc_spec.model import Model
+
 DRIVER_DIR = Path(__file__).resolve().parent / "boards"  # the driver, start-up, linker script
 QEMU = "qemu-system-arm"
 # the boards' flags for the driver and start-up code: newlib's semihosting, our own start-up

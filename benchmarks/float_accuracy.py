@@ -59,8 +59,8 @@ def one_step(states: int) -> tuple[dict[str, list[float]], list[float]]:
 def closed_loop() -> dict[str, dict[str, float]]:
     """Per comparison (label → per output) the worst normwise difference over the steps."""
     import itasc_spec
-    from itasc_spec.backends.c import CConfig, emit_and_build, load
     from benchmarks import embedded_support as es
+    from itasc_spec.backends.c import CConfig, emit_and_build, load
     from tests.conftest import CYLINDER_SPEC
 
     model = itasc_spec.load(CYLINDER_SPEC)

@@ -116,9 +116,7 @@ def count(folder: Path, name: str, q0: Sequence[float], work: Path) -> Count:
         functions.append(_by_function(out))
     span = STEPS[1] - STEPS[0]
     names = set(functions[0]) | set(functions[1])
-    by_fn = {
-        f: (functions[1].get(f, 0) - functions[0].get(f, 0)) / span for f in sorted(names)
-    }
+    by_fn = {f: (functions[1].get(f, 0) - functions[0].get(f, 0)) / span for f in sorted(names)}
     by_fn = {f: v for f, v in sorted(by_fn.items(), key=lambda kv: -kv[1]) if v >= 0.5}
     return Count((totals[1] - totals[0]) / span, by_fn, held)
 
@@ -174,6 +172,20 @@ def measure(
         return count(folder, model.spec.name, model.spec.robot.nominal_q, Path(tmp) / "run")
 
 
+def shares(c: Count, name: str) -> dict[str, float]:
+    """The count per step in three parts: the CasADi kernel (``NAME_kernel`` and its pieces),
+    the capsule (the other ``NAME_`` functions: checks, binding, holding) and libm."""
+    out = dict.fromkeys(("kernel", "capsule", "libm"), 0.0)
+    for fn, v in c.by_function.items():
+        if not fn.startswith(f"{name}_"):
+            out["libm"] += v
+        elif fn.endswith("_kernel") and not fn.startswith(f"{name}_startup"):
+            out["kernel"] += v
+        else:
+            out["capsule"] += v
+    return out
+
+
 def format_count(c: Count, top: int = 12) -> list[str]:
     lines = [f"instructions per step: {c.per_step:,.0f}" + (" (some steps held)" if c.held else "")]
     for fn, v in list(c.by_function.items())[:top]:
@@ -193,9 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if why is not None:
         print(f"instructions not counted: {why}")
         return 1
-    c = measure(
-        args.spec, args.opt.split(), precision=args.precision, piece_size=args.piece_size
-    )
+    c = measure(args.spec, args.opt.split(), precision=args.precision, piece_size=args.piece_size)
     lines = format_count(c, top=40 if args.by_function else 0)
     print("\n".join(lines))
     return 0

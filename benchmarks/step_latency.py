@@ -125,6 +125,7 @@ class Row:
     label: str
     samples_ns: np.ndarray  # one per call
     note: str = ""
+    instructions: float | None = None  # per call, callgrind (benchmarks/instructions.py)
 
     @property
     def median(self) -> float:
@@ -145,6 +146,7 @@ class Report:
     sizes: dict[str, int] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     footprint: dict[str, dict[str, Any]] = field(default_factory=dict)  # "double, host" → …
+    instructions: dict[str, float] = field(default_factory=dict)  # of NAME_step: its parts
 
 
 def _time_calls(fn: Callable[[], object], calls: int, warmup: int = 20) -> np.ndarray:
@@ -195,6 +197,7 @@ def run(
     import casadi as ca
 
     import itasc_spec
+    from benchmarks import instructions as ins
     from itasc_spec.backends.c import CConfig, emit_and_build, load
 
     spec = Path(spec)
@@ -234,7 +237,12 @@ def run(
         lib_a = folder / f"lib{name}.a"
         report.c_info = info
         parts = _parts(folder)
-        report.rows.append(Row(f"C {name}_step, C loop", raw[0], f"{steps} steps, {parts} pieces"))
+        step_row = Row(f"C {name}_step, C loop", raw[0], f"{steps} steps, {parts} pieces")
+        report.rows.append(step_row)
+        counted = _count_instructions(model, folder, work / "callgrind", report.notes)
+        if counted is not None:
+            step_row.instructions = counted.per_step
+            report.instructions = {"step": counted.per_step, **ins.shares(counted, name)}
         report.rows.append(Row(f"C {name}_eval (kernel only)", raw[1], f"{steps} calls"))
         timer = float(np.median(raw[2]))
         if compare_one_piece and parts > 1:
@@ -243,9 +251,11 @@ def run(
             _, single = emit_and_build(model, one, replace(config, piece_size=0))
             assert single is not None
             raw1, _ = _c_loop(model, one, work / "driver_one_piece", steps)
-            report.rows.append(
-                Row(f"C {name}_step, one-piece kernel", raw1[0], f"{steps} steps, 1 piece")
-            )
+            one_row = Row(f"C {name}_step, one-piece kernel", raw1[0], f"{steps} steps, 1 piece")
+            if counted is not None:
+                q0 = model.spec.robot.nominal_q
+                one_row.instructions = ins.count(one, name, q0, work / "cg1").per_step
+            report.rows.append(one_row)
             report.compile["gcc_one_piece_s"] = single.seconds
 
         # the Python loader, the CasADi Function, the reference: one consistent state
@@ -344,6 +354,17 @@ def run(
         tmp.cleanup()
 
 
+def _count_instructions(model: Any, folder: Path, work: Path, notes: list[str]) -> Any:
+    """Instructions per NAME_step of the library in ``folder`` (callgrind), or None (noted)."""
+    from benchmarks import instructions as ins
+
+    why = ins.missing()
+    if why is not None:
+        notes.append(f"instructions per step not counted: {why}")
+        return None
+    return ins.count(folder, model.spec.name, model.spec.robot.nominal_q, work)
+
+
 def _parts(folder: Path) -> int:
     from itasc_spec.manifest import read_manifest
 
@@ -391,7 +412,7 @@ def _reference(model: Any) -> tuple[Any, Callable[..., object]] | None:
 def format_report(r: Report) -> str:
     c_step = r.rows[0].median
     lines = [f"{r.name}  ({r.spec}, spec sha256 {r.sha256[:12]})", ""]
-    header = ("one step", "median", "p1 … p99", "samples", "× C step")
+    header = ("one step", "median", "p1 … p99", "instructions", "samples", "× C step")
     table = [header]
     for row in r.rows:
         table.append(
@@ -399,6 +420,7 @@ def format_report(r: Report) -> str:
                 row.label,
                 _fmt_time(row.median),
                 f"{_fmt_time(row.pct(1))} … {_fmt_time(row.pct(99))}",
+                "" if row.instructions is None else f"{row.instructions:,.0f}",
                 row.note,
                 f"{row.median / c_step:.3g}×",
             )
@@ -407,9 +429,9 @@ def format_report(r: Report) -> str:
     for k, t in enumerate(table):
         cells = [
             t[0].ljust(widths[0]),
-            *(t[i].rjust(widths[i]) for i in (1, 2)),
-            t[3].ljust(widths[3]),
-            t[4].rjust(widths[4]),
+            *(t[i].rjust(widths[i]) for i in (1, 2, 3)),
+            t[4].ljust(widths[4]),
+            t[5].rjust(widths[5]),
         ]
         lines.append("  ".join(cells).rstrip())
         if k == 0:
@@ -451,6 +473,22 @@ def format_report(r: Report) -> str:
     if cli == cli:  # not NaN: measured
         target.append(f"compile {cli:.2f} s ({'meets' if cli < 2 else 'MISSES'} < 2 s)")
     lines.append("; ".join(target))
+    if r.instructions:
+        i = r.instructions
+        lines.append(
+            f"instructions per {r.name}_step (callgrind, libNAME.a, steps 1,000 → 2,000): "
+            f"{i['step']:,.0f} = kernel {i['kernel']:,.0f} + libm {i['libm']:,.0f} + capsule "
+            f"{i['capsule']:,.0f} ({'meets' if i['step'] <= 7000 else 'MISSES'} ≤ 7,000)"
+        )
+    m7, m4f = r.footprint.get("double, cortex-m7"), r.footprint.get("float, cortex-m4f")
+    if m7 and m4f and "text" in m7 and "text" in m4f:
+        lines.append(
+            f"targets (footprint): Cortex-M7 text {m7['text']:,} B "
+            f"({'meets' if m7['text'] <= 32 * 1024 else 'MISSES'} ≤ 32 KiB), worst stack "
+            f"{m7['stack_bytes']:,} B ({'meets' if m7['stack_bytes'] <= 1536 else 'MISSES'} "
+            f"≤ 1.5 KiB); float Cortex-M4F text {m4f['text']:,} B "
+            f"({'meets' if m4f['text'] <= 40 * 1024 else 'MISSES'} ≤ 40 KiB)"
+        )
     if r.footprint:
         from itasc_spec.backends.c.footprint import format_table
 
@@ -522,6 +560,7 @@ def run_from_args(args: argparse.Namespace, modes: dict[str, str] | None = None)
             "c": report.c_info,
             "notes": report.notes,
             "footprint": report.footprint,
+            "instructions": report.instructions,
         }
         args.json.write_text(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     return 0

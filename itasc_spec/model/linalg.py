@@ -53,7 +53,9 @@ def _solve_block(a: ca.SX, b: ca.SX) -> ca.SX:
     return ca.solve(a, b)
 
 
-def _block_form(a: ca.SX) -> tuple[ca.SX, list[int], list[int], list[tuple[int, ...]]] | None:
+def _block_form(
+    a: ca.SX,
+) -> tuple[ca.SX, list[int], list[int], list[tuple[int, int, int, int]]] | None:
     """``a`` permuted to block-triangular form: (P a Q, rowperm, colperm, the diagonal blocks'
     row and column ranges); None if a block is not square (structurally rank-deficient)."""
     a = ca.sparsify(a)

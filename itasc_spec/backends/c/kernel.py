@@ -4,7 +4,8 @@ CasADi's code generator emits, besides the evaluation function, reference counti
 tables (``static const``), name tables, export macros and null checks on every argument. The
 capsule needs only the straight-line evaluation, so this module asks CasADi for the code,
 keeps the body of the one evaluation function with its scalar helpers written out inline, and
-checks that what is left uses nothing but ``<math.h>``. Anything unexpected is an error, never passed through.
+checks that what is left uses nothing but ``<math.h>``. Anything unexpected is an error, never
+passed through.
 """
 
 from __future__ import annotations

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import itasc_spec
+from benchmarks import embedded_support as es
 from itasc_spec.backends.c import CConfig, CLibrary, emit_and_build, load
 from itasc_spec.backends.c.footprint import TARGETS
 from itasc_spec.model import Model
-from benchmarks import embedded_support as es
 from tests.conftest import CYLINDER_SPEC
 
 STEPS = 300  # closed-loop steps on each board (0.2-0.4 s of QEMU)

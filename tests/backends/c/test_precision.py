@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 
 import itasc_spec
+from benchmarks.embedded_support import FLOAT_BOUNDS
 from itasc_spec.backends.c import CConfig, CLibrary, Status, emit_and_build, load
 from itasc_spec.backends.c.config import HOLDS, STRICT_WARNINGS
 from itasc_spec.cli import main as cli_main
 from itasc_spec.model import Model
 from tests.conftest import CYLINDER_SPEC, ROOT, TWO_TASK_SPEC, random_state, ref_problem
-from benchmarks.embedded_support import FLOAT_BOUNDS
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)
