@@ -48,9 +48,18 @@ def _inverse_small(a: ca.SX) -> ca.SX:
 
 
 def _solve_block(a: ca.SX, b: ca.SX) -> ca.SX:
-    if a.shape[0] <= 3:
+    n = a.shape[0]
+    if n > 3:
+        return ca.solve(a, b)
+    if b.shape[1] >= n:  # the inverse once, then multiplied: n² divisions
         return ca.mtimes(_inverse_small(a), b)
-    return ca.solve(a, b)
+    # fewer right-hand sides than rows: adj(a) b / det(a), n divisions per column
+    if n == 1:
+        return b / a[0, 0]
+    if n == 2:
+        adj = ca.vertcat(ca.horzcat(a[1, 1], -a[0, 1]), ca.horzcat(-a[1, 0], a[0, 0]))
+        return ca.mtimes(adj, b) / _det_small(a)
+    return ca.mtimes(_cofactors(a).T, b) / _det_small(a)
 
 
 def _block_form(

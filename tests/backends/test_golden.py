@@ -32,6 +32,7 @@ _MASKS = [
     (re.compile(r"with CasADi \d[\w.+-]*\w"), "with CasADi <version>"),
     (re.compile(r"\bitasc_spec \d[\w.+-]*\w"), "itasc_spec <version>"),
     (re.compile(r"(#define \w+_(?:SZ_ARG|SZ_RES|SZ_IW|SZ_W|NPARTS)) \d+"), r"\1 <n>"),
+    (re.compile(r"(_num w\[)\d+(\]; /\* max\(SZ_W)"), r"\1<n>\2"),  # the work vector
     (re.compile(r"\{[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\}"), "{<guid>}"),
 ]
 _NUMBER = re.compile(r"(?<![\w.])-?\d+\.\d*(?:[eE][-+]?\d+)?|(?<![\w.])-?\d+[eE][-+]?\d+")

@@ -154,7 +154,7 @@ typedef struct {
     const cylinder_lwr_num *arg[CYLINDER_LWR_SZ_ARG];
     cylinder_lwr_num *res[CYLINDER_LWR_SZ_RES];
     int iw[1]; /* max(SZ_IW, STARTUP_SZ_IW, 1) */
-    cylinder_lwr_num w[245]; /* max(SZ_W, STARTUP_SZ_W, 1) */
+    cylinder_lwr_num w[<n>]; /* max(SZ_W, STARTUP_SZ_W, 1) */
 } cylinder_lwr_controller;
 
 /* The spec's parameter values. */
