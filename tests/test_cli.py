@@ -89,7 +89,11 @@ def test_compile_piece_size_option(tmp_path: Path) -> None:
     done = run_cli("compile", spec, "--target", "c", "--out", str(tmp_path / "x"), "--no-build")
     assert done.returncode == 0, done.stderr
     parts = json.loads((tmp_path / "x" / "manifest.json").read_text("utf-8"))["c"]["kernel_parts"]
-    assert parts == 5
+    finer_args = ("compile", spec, "--target", "c", "--out", str(tmp_path / "y"), "--no-build")
+    done = run_cli(*finer_args, "--piece-size", "500")
+    assert done.returncode == 0, done.stderr
+    finer = json.loads((tmp_path / "y" / "manifest.json").read_text("utf-8"))["c"]["kernel_parts"]
+    assert 1 < parts < finer  # pieces of about 1000 instructions by default, 500 when asked
     bad = run_cli("compile", spec, "--target", "c", "--piece-size", "-3")
     assert bad.returncode == 2 and "--piece-size: expected an integer >= 0" in bad.stderr
     assert "Traceback" not in bad.stderr
