@@ -94,6 +94,8 @@ class JointInfo:
     upper: float
     effort: float  # [N·m|N]
     velocity: float  # [rad/s|m/s]
+    acceleration: float = math.inf  # [rad/s²|m/s²] robot.acceleration_limits
+    margin: float = 0.0  # [rad|m] robot.position_margins, kept from each position limit
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -103,6 +105,8 @@ class JointInfo:
             "upper": _limit(self.upper),
             "effort": _limit(self.effort),
             "velocity": _limit(self.velocity),
+            "acceleration": _limit(self.acceleration),
+            "margin": self.margin,
         }
 
     @staticmethod
@@ -117,6 +121,8 @@ class JointInfo:
             value("upper", math.inf),
             value("effort", math.inf),
             value("velocity", math.inf),
+            math.inf if d.get("acceleration") is None else float(d["acceleration"]),
+            float(d.get("margin", 0.0)),
         )
 
 
@@ -157,6 +163,7 @@ class Manifest:
     startup: StartupInfo
     defaults: dict[str, np.ndarray]  # the spec's parameter values, in their signals' shapes
     tolerances: Tolerances = field(default_factory=Tolerances)
+    limits: bool = True  # solver.limits: qdot_d kept within the joint limits (model/sns.py)
     # what the backend that wrote it adds: "target", "function_file", "c", "fmu", ...
     sections: dict[str, Any] = field(default_factory=dict)
 
@@ -217,6 +224,7 @@ class Manifest:
             "n_outputs": self.n_outputs,
             "n_tasks": self.n_tasks,
             "closure_iterations": self.closure_iterations,
+            "limits": self.limits,
             "inputs": [s.to_json() for s in self.inputs],
             "outputs": [s.to_json() for s in self.outputs],
             "rows": [_row_json(r) for r in self.rows],
@@ -238,6 +246,7 @@ class Manifest:
     @staticmethod
     def from_json(data: Mapping[str, Any]) -> Manifest:
         known = set(Manifest.__dataclass_fields__) - {"tolerances", "sections"} | {"status"}
+        known.add("limits")
         return Manifest(
             generator=data["generator"],
             name=data["name"],
@@ -269,6 +278,7 @@ class Manifest:
             ),
             defaults={k: np.asarray(v, dtype=float) for k, v in data["defaults"].items()},
             tolerances=Tolerances.from_json(data["status"]["tolerances"]),
+            limits=bool(data.get("limits", True)),
             sections={k: v for k, v in data.items() if k not in known},
         )
 
@@ -325,7 +335,9 @@ def manifest(model: Model, tolerances: Tolerances | None = None) -> Manifest:
             for t in spec.loop_tasks  # the loops: χ_f, J_vkc, closure_residual are over these
         ),
         joints=tuple(
-            JointInfo(j.name, j.kind, j.lower, j.upper, j.effort, j.velocity)
+            JointInfo(
+                j.name, j.kind, j.lower, j.upper, j.effort, j.velocity, j.acceleration, j.margin
+            )
             for j in spec.robot.joints
         ),
         robot={"urdf": spec.robot.urdf_name, "tip": spec.robot.tip},
@@ -334,4 +346,5 @@ def manifest(model: Model, tolerances: Tolerances | None = None) -> Manifest:
         startup=StartupInfo(model.startup_seeds, startup.ITERATIONS, startup.TOL, startup.MAX_STEP),
         defaults=defaults,
         tolerances=tolerances or Tolerances(),
+        limits=spec.solver.limits,
     )

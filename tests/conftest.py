@@ -60,6 +60,7 @@ def random_state(
         "q_cmd": q + rng.uniform(-0.01, 0.01, n),
         "tau_ext": rng.uniform(-5, 5, n),
         "chi_f_guess": guess,
+        "qdot_d_prev": np.zeros(n),  # the previous command at rest (no draw: same states)
         "y_d": rng.uniform(-1, 1, m),
         "y_d_dot": rng.uniform(-0.2, 0.2, m),
         "tau_y_d": rng.uniform(-10, 10, m),

@@ -28,10 +28,12 @@ import casadi as ca
 
 from itasc_spec.spec.schema import RobotSpec
 
-DBL_MAX = 1.7976931348623157e308
+DBL_MAX = 1.7976931348623157e308  # a float kernel holds FLT_MAX instead (backends/c/kernel.py)
 # Kept from each position limit even with a zero margin, so that rounding in q_cmd + T q̇_d
-# (a few ulps of the limit) cannot cross it [rad or m].
+# (a few ulps of the limit) cannot cross it [rad or m]: per C type of the step (in float, 8 ulps
+# of a joint position of 3 rad).
 ROUNDING_GUARD = 1e-9
+ROUNDING_GUARDS = {"double": ROUNDING_GUARD, "float": 2e-6}
 
 
 @dataclass(frozen=True)
@@ -62,22 +64,25 @@ class JointLimits:
     def n(self) -> int:
         return len(self.lower)
 
-    def band(self, i: int) -> tuple[float, float]:
+    def band(self, i: int, guard: float = ROUNDING_GUARD) -> tuple[float, float]:
         """Joint i's position band: the limits less the margin (and the rounding guard)."""
-        keep = self.margin[i] + ROUNDING_GUARD
+        keep = self.margin[i] + guard
         return self.lower[i] + keep, self.upper[i] - keep
 
 
 def joint_limits(
     robot: RobotSpec,
-    margin: float | Sequence[float] = 0.0,
-    acceleration: float | Sequence[float] = math.inf,
+    margin: float | Sequence[float] | None = None,
+    acceleration: float | Sequence[float] | None = None,
 ) -> JointLimits:
     """The limits of a spec's robot: the URDF's position limits, its velocity limits or
-    ``robot.velocity_limits``, and the given margins and acceleration limits (one or n)."""
+    ``robot.velocity_limits``, and the spec's ``robot.position_margins`` and
+    ``robot.acceleration_limits``, or the margins and acceleration limits given here (one or n)."""
     n = len(robot.joints)
 
-    def per_joint(value: float | Sequence[float]) -> tuple[float, ...]:
+    def per_joint(value: float | Sequence[float] | None, spec: list[float]) -> tuple[float, ...]:
+        if value is None:
+            return tuple(spec)
         values = [float(value)] * n if isinstance(value, int | float) else list(map(float, value))
         if len(values) != n:
             raise ValueError(f"expected one value or {n}, got {len(values)}")
@@ -87,8 +92,8 @@ def joint_limits(
         lower=tuple(j.lower for j in robot.joints),
         upper=tuple(j.upper for j in robot.joints),
         velocity=tuple(j.velocity for j in robot.joints),
-        acceleration=per_joint(acceleration),
-        margin=per_joint(margin),
+        acceleration=per_joint(acceleration, [j.acceleration for j in robot.joints]),
+        margin=per_joint(margin, [j.margin for j in robot.joints]),
     )
 
 
@@ -121,16 +126,20 @@ def _stopping_speed(d: ca.SX, period: ca.SX, accel: float) -> ca.SX:
 
 
 def joint_velocity_bounds(
-    limits: JointLimits, q_cmd: ca.SX, qdot_prev: ca.SX, period: ca.SX
+    limits: JointLimits,
+    q_cmd: ca.SX,
+    qdot_prev: ca.SX,
+    period: ca.SX,
+    guard: float = ROUNDING_GUARD,
 ) -> tuple[ca.SX, ca.SX]:
     """(lb, ub), n×1 each: the joint velocities the step may command (lb ≤ ub always);
     [0, 0] for a joint whose q_cmd or previous q̇_d is not finite, and for a period that is not
-    a positive finite number."""
+    a positive finite number. ``guard``: the rounding guard of the step's precision."""
     period_ok = ca.logic_and(period > 0, period <= DBL_MAX)
     lbs, ubs = [], []
     for i in range(limits.n):
         v_max, a_max = limits.velocity[i], limits.acceleration[i]
-        band_lo, band_hi = limits.band(i)
+        band_lo, band_hi = limits.band(i, guard)
         ok = ca.logic_and(period_ok, _finite(q_cmd[i]))
         # what the robot enforces: the velocity limit, and the acceleration from the last step
         vel_lo = None if math.isinf(v_max) else ca.SX(-v_max)

@@ -4,7 +4,7 @@ A :class:`Kind` says what a signal is, whatever the spec: its :class:`Role` (mea
 set-point, carried state, run-time parameter, output, diagnostic), its axes (``joint``,
 ``output``, ``feature``, ``task`` — the loop tasks, those with a VKC — or a fixed size), its
 unit and description, the controller state it carries (``q_cmd_next`` → ``q_cmd``, ``chi_f`` →
-the warm start ``chi_f_guess``), the range of values it may take, and how each element is
+the warm start ``chi_f_guess``, ``qdot_d`` → ``qdot_d_prev``), the range of values it may take, and how each element is
 labelled and measured. :data:`KINDS` lists
 them in the step Function's order. For one spec, :func:`signals` gives each a :class:`Signal`:
 its shape, and the label and :class:`~itasc_spec.model.units.Unit` of every element
@@ -85,6 +85,9 @@ KINDS: tuple[Kind, ...] = (
     Kind("q_cmd", ST, J, "rad|m", "joint command of the previous step (state)", "q", "q_cmd"),
     Kind("tau_ext", M, J, "N·m|N", "external joint torques acting on the robot", "tau"),
     Kind("chi_f_guess", ST, F, "m|rad", "warm start of the feature coordinates", "chi", "chi_f"),
+    Kind("qdot_d_prev", ST, J, "rad/s|m/s",
+         "joint velocity of the previous step's command (state; 0 at start and after a hold)",
+         "q/s", "qdot_d"),
     Kind("y_d", S, Y, "m|rad", "desired outputs", "y"),
     Kind("y_d_dot", S, Y, "m/s|rad/s", "desired output velocities", "y/s"),
     Kind("tau_y_d", S, Y, "N|N·m", "desired generalised forces on the environment", "tau"),
@@ -100,7 +103,8 @@ KINDS: tuple[Kind, ...] = (
     Kind("compliance_{}", P, (6, 6), "m/N|rad/(N·m)",
          "compliance of object '{}', expressed/applied in its frame", "compliance"),
     # outputs, in the step Function's order
-    Kind("qdot_d", OUT, J, "rad/s|m/s", "desired joint velocities (eq. 8)", "q/s"),
+    Kind("qdot_d", OUT, J, "rad/s|m/s",
+         "desired joint velocities (eq. 8, within the joint limits: SNS)", "q/s", "qdot_d"),
     Kind("q_cmd_next", OUT, J, "rad|m", "joint command q_cmd + period·qdot_d", "q", "q_cmd"),
     Kind("chi_f", OUT, F, "m|rad", "feature coordinates after loop closure", "chi", "chi_f"),
     Kind("closure_residual", OUT, T, "m|rad", "‖loop-closure error‖ per task", None),  # no unit
@@ -117,6 +121,11 @@ KINDS: tuple[Kind, ...] = (
     Kind("a_ratio", D, (), "1",
          "Hadamard ratio sqrt(det G / prod G_ii) of the rows of A, G = A W_q^-1 A^T: 0 singular",
          "1"),
+    Kind("task_scale", OUT, (), "1",
+         "task scaling s of the joint limit handling: 1 the whole of ydot_d, < 1 slowed along "
+         "its direction so that every joint stays within its bounds", "1"),
+    Kind("saturation", OUT, J, "1",
+         "per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free", "1"),
 )
 # fmt: on
 del M, S, ST, P, OUT, D, J, Y, F, T

@@ -34,12 +34,27 @@ import numpy as np
 from itasc_spec.model.control import eq8_parts, solve_joint_velocity
 from itasc_spec.model.linalg import ldl, ldl_solve
 
-DBL_MAX = 1.7976931348623157e308
-PIVOT_TOL = 1e-10  # an LDLᵀ pivot below this share of its diagonal entry: a singular set
-RESIDUAL_TOL = 1e-10  # |A q̇ − s ẏ*|₁ allowed, relative to s |ẏ*|₁ + |A q̇_N|₁ + …
-ROUNDING = 1e-3  # … + this × a bound of Σ|A||q̇| (RESIDUAL_TOL × ROUNDING = 1e-13: 500 ulps)
-NULL_TOL = 1e-9  # a null-space motion component below this share of the largest: not moved
-AT_BOUND = 1e-9  # a joint this close to a bound (× the box's width, at most 1e6) is saturated
+DBL_MAX = 1.7976931348623157e308  # a float kernel holds FLT_MAX instead (backends/c/kernel.py)
+
+
+@dataclass(frozen=True)
+class SnsTolerances:
+    """The decisions of SNS that rounding enters, for the precision the step is computed in."""
+
+    pivot: float = 1e-10  # an LDLᵀ pivot below this share of its diagonal entry: a singular set
+    residual: float = 1e-10  # |A q̇ − s ẏ*|₁ allowed, relative to s |ẏ*|₁ + |A q̇_N|₁ + …
+    rounding: float = 1e-3  # … + this × a bound of Σ|A||q̇| (residual × rounding: 500 ulps)
+    null: float = 1e-9  # a null-space motion component below this share of the largest: none
+    at_bound: float = 1e-9  # this close to a bound (× the box's width, ≤ 1e6): saturated
+
+
+# per C type of the step: double (the CasADi Function, the C library, the FMU) and float
+# (--precision float: float's epsilon is 5e8 times double's, the same decisions in ulps)
+SNS_TOLERANCES = {
+    "double": SnsTolerances(),
+    "float": SnsTolerances(pivot=1e-5, residual=1e-4, rounding=0.6, null=1e-4, at_bound=1e-5),
+}
+_DOUBLE = SNS_TOLERANCES["double"]
 
 
 @dataclass(frozen=True)
@@ -86,12 +101,10 @@ def _clip(x: list[ca.SX], lb: ca.SX, ub: ca.SX) -> list[ca.SX]:
     return [ca.fmin(ca.fmax(x[i], lb[i]), ub[i]) for i in range(len(x))]
 
 
-def _regular(gram: ca.SX, pivots: list[ca.SX]) -> ca.SX:
-    """Every LDLᵀ pivot of ``gram`` positive and above PIVOT_TOL of its diagonal entry."""
+def _regular(gram: ca.SX, pivots: list[ca.SX], tol: float) -> ca.SX:
+    """Every LDLᵀ pivot of ``gram`` positive and above ``tol`` of its diagonal entry."""
     m = gram.shape[0]
-    return _all(
-        [ca.logic_and(gram[j, j] > 0, pivots[j] > PIVOT_TOL * gram[j, j]) for j in range(m)]
-    )
+    return _all([ca.logic_and(gram[j, j] > 0, pivots[j] > tol * gram[j, j]) for j in range(m)])
 
 
 def _interval(lo: ca.SX, hi: ca.SX, rate: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -132,7 +145,13 @@ def _scaled(a: list[ca.SX], b: list[ca.SX], lb: ca.SX, ub: ca.SX) -> _Scaled:
 
 
 def _plane(
-    a: list[ca.SX], b: list[ca.SX], z: list[ca.SX], w: ca.SX, lb: ca.SX, ub: ca.SX
+    a: list[ca.SX],
+    b: list[ca.SX],
+    z: list[ca.SX],
+    w: ca.SX,
+    lb: ca.SX,
+    ub: ca.SX,
+    null_tol: float = _DOUBLE.null,
 ) -> tuple[ca.SX, ca.SX, ca.SX]:
     """The largest s ∈ [0, 1] for which some t puts ``s a + b + t z`` in the box, then the t of
     least W-norm at that s: (s, t, whether any s fits).
@@ -141,7 +160,7 @@ def _plane(
     fits all joints iff every lower end is below every upper end: for each pair i < k,
     ``c_i − s d_i ≤ e_k − s d_k`` and ``c_k − s d_k ≤ e_i − s d_i``, i.e.
     ``c_k − e_i ≤ s (d_k − d_i) ≤ e_k − c_i``, an interval of s. Joint i with z_i = 0 (a held
-    joint among them, and one it moves by less than NULL_TOL of the most) bounds s alone:
+    joint among them, and one it moves by less than ``null_tol`` of the most) bounds s alone:
     ``lb_i ≤ s a_i + b_i ≤ ub_i``. Pairs with
     d_k = d_i are left out; the caller's residual check catches what that could miss.
     """
@@ -156,7 +175,7 @@ def _plane(
     nz, d, c, e = [], [], [], []
     for i in range(n):
         lo, hi = lb[i] - b[i], ub[i] - b[i]
-        nz.append(ca.fabs(z[i]) > NULL_TOL * z_size)
+        nz.append(ca.fabs(z[i]) > null_tol * z_size)
         inv = 1 / z[i]
         up = z[i] > 0
         d.append(a[i] * inv)
@@ -195,6 +214,7 @@ def sns_joint_velocity(
     lb: ca.SX,
     ub: ca.SX,
     null_joints: tuple[int, ...] = (),
+    tol: SnsTolerances = _DOUBLE,
 ) -> SnsResult:
     """The joint velocity of eq. 8 kept inside [lb, ub] by SNS (lb ≤ ub, neither NaN).
 
@@ -213,13 +233,15 @@ def sns_joint_velocity(
     # √(m · trace(A W_q⁻¹ Aᵀ)) bounds Σ_rj |A_rj| |q_j| / ‖q‖_W (Cauchy–Schwarz)
     a_size = ca.sqrt(m * sum((eq8.gram[r, r] for r in range(m)), ca.SX(0.0)))
 
-    def exact(q: list[ca.SX], s: ca.SX, a_qn: ca.SX) -> ca.SX:
-        """A q = s ẏ* up to rounding: relative to s ẏ* and A q̇_N, and at least the rounding of
-        A q itself (a task at rest, s → 0, with null-space motion)."""
+    def exact(q: list[ca.SX], s: ca.SX) -> ca.SX:
+        """A q = s ẏ* up to rounding: relative to s ẏ* (the issue's "not distorted"), and at
+        least the rounding of A q itself (a task at rest, s → 0, with null-space motion). A
+        candidate whose held joints' motion A q̇_N the others cancel less exactly is not used:
+        one with a smaller s (at worst the uniform scaling of q̇⁰) is."""
         residual = ca.mtimes(a, ca.vertcat(*q)) - s * target
         q_size = ca.sqrt(sum((joint_weights[j] * q[j] ** 2 for j in range(n)), ca.SX(0.0)))
-        size = s * target_size + _norm1(list(a_qn.nz)) + ROUNDING * a_size * q_size
-        return _norm1(list(residual.nz)) <= RESIDUAL_TOL * size
+        size = s * target_size + tol.rounding * a_size * q_size
+        return _norm1(list(residual.nz)) <= tol.residual * size
 
     # the fallback: the box's point nearest to 0 (the fastest braking the bounds allow)
     best_s, best_q = ca.SX(-1.0), _clip([ca.SX(0.0)] * n, lb, ub)
@@ -257,13 +279,13 @@ def sns_joint_velocity(
         free = [free[i] * (1 - pick[i]) for i in range(n)]
         fw = [fw[i] * (1 - pick[i]) for i in range(n)]
         factors = ldl(gram)
-        alive = ca.logic_and(alive, _regular(gram, factors[1]))
+        alive = ca.logic_and(alive, _regular(gram, factors[1], tol.pivot))
         x = ca.mtimes(a.T, ldl_solve(*factors, ca.horzcat(target, a_qn)))
         a_k = [fw[i] * x[i, 0] for i in range(n)]
         b_k = [qn[i] - fw[i] * x[i, 1] for i in range(n)]
         crit = _scaled(a_k, b_k, lb, ub)
         q_k = _clip([crit.s * a_k[i] + b_k[i] for i in range(n)], lb, ub)
-        better = _all([alive, crit.fits, exact(q_k, crit.s, a_qn), crit.s > best_s])
+        better = _all([alive, crit.fits, exact(q_k, crit.s), crit.s > best_s])
         best_s = ca.if_else(better, crit.s, best_s)
         best_q = [ca.if_else(better, q_k[i], best_q[i]) for i in range(n)]
         alive = ca.logic_and(alive, crit.s < 1)
@@ -271,7 +293,7 @@ def sns_joint_velocity(
         # the last stage: one degree of redundancy is left, a null-space motion z (e_j
         # projected onto the null space of the free joints' columns: A z = 0, W-orthogonal);
         # the best (s, t) of s a_k + b_k + t z in the box
-        valid = ca.logic_and(alive, _regular(gram, factors[1]))
+        valid = ca.logic_and(alive, _regular(gram, factors[1], tol.pivot))
         gs = [[free[i] if i == j else ca.SX(0.0) for i in range(n)] for j in null_joints]
         if r > 1 or not gs:
             gs.append(crit.onehot)
@@ -288,9 +310,9 @@ def sns_joint_velocity(
                 z = [ca.if_else(sc > size, zc[i], z[i]) for i in range(n)]
                 size = ca.fmax(sc, size)
         assert z is not None
-        s_k, t_k, fits_k = _plane(a_k, b_k, z, joint_weights, lb, ub)
+        s_k, t_k, fits_k = _plane(a_k, b_k, z, joint_weights, lb, ub, tol.null)
         q_k = _clip([s_k * a_k[i] + b_k[i] + t_k * z[i] for i in range(n)], lb, ub)
-        better = _all([valid, fits_k, exact(q_k, s_k, a_qn), s_k >= best_s])
+        better = _all([valid, fits_k, exact(q_k, s_k), s_k >= best_s])
         best_s = ca.if_else(better, s_k, best_s)
         best_q = [ca.if_else(better, q_k[i], best_q[i]) for i in range(n)]
 
@@ -299,7 +321,7 @@ def sns_joint_velocity(
         qi = ca.if_else(ca.fabs(best_q[i]) <= DBL_MAX, best_q[i], 0)
         qi = ca.fmin(ca.fmax(qi, lb[i]), ub[i])
         q.append(select(feasible0, qdot0[i], qi))
-        near = AT_BOUND * ca.fmin(ub[i] - lb[i], 1e6)
+        near = tol.at_bound * ca.fmin(ub[i] - lb[i], 1e6)
         side = ca.if_else(qi >= ub[i] - near, 1, -(qi <= lb[i] + near))
         sat.append(ca.if_else(feasible0, 0, side))
     scale = ca.if_else(feasible0, 1, ca.fmax(best_s, 0))

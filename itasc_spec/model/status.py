@@ -9,10 +9,13 @@ the FMU) follows these rules:
    :class:`Tolerances` value (NaN fails every comparison), a :data:`GUARDED` output that is
    not finite sets ``NONFINITE_RESULT``, and each :data:`RESULT_BOUNDS` entry sets its bit
    when a joint's value is beyond its bound (``IMPLAUSIBLE_RESULT``; NaN is not beyond);
-3. a step with a :data:`HOLDS` bit is *held*: the :data:`GUARDED` outputs are replaced, the
-   carried state (``q_cmd_next``, ``chi_f``) by the controller's state and the velocities by 0,
-   and the state is left as it was; any other step is *taken*: the state becomes the outputs,
-   and each :data:`JOINT_BOUNDS` entry adds its warning bit if a joint leaves its limit.
+3. a step with a :data:`HOLDS` bit is *held*: the :data:`GUARDED` outputs are replaced, those
+   of :data:`HELD_AT_STATE` (``q_cmd_next``, ``chi_f``) by the controller's state and the
+   velocities by 0, and the state becomes these held outputs: q_cmd and χ_f as they were, the
+   command's velocity (``qdot_d_prev`` of the next step) 0, since the held command stands still;
+   any other step is *taken*: the state becomes the outputs, each :data:`JOINT_BOUNDS` entry
+   adds its warning bit if a joint leaves its limit and each :data:`FLAGS` entry its bit when
+   the limit handling acted (``SATURATED``, ``TASK_SCALED``).
 
 A controller ``NAME_init`` has not accepted refuses its steps (``NOT_INITIALISED``, q_cmd = q):
 the C capsule's guard; the Python controllers are initialised when they are made.
@@ -56,7 +59,8 @@ class Status(enum.IntFlag):
     INVALID_PARAMS = 32  # set_params/init refused: non-finite or out of range parameters
     VELOCITY_LIMIT = 64  # a taken step's |qdot_d| exceeds a joint's velocity limit (a warning)
     JOINT_LIMIT = 128  # a taken step's q_cmd is outside a joint's position limits (a warning)
-    # 256, 512: kept for issue 11's SATURATED and TASK_SCALED
+    SATURATED = 256  # a taken step holds some joint at a bound of its velocity (the limits)
+    TASK_SCALED = 512  # a taken step's task velocity is scaled down (task_scale < 1)
     IMPLAUSIBLE_RESULT = 1024  # a |qdot_d| beyond what any limit allows (held)
     NOT_INITIALISED = 2048  # step or set_params on a controller NAME_init did not accept
 
@@ -81,6 +85,8 @@ MEANINGS: dict[Status, str] = {
     Status.INVALID_PARAMS: "parameters refused: non-finite or out of range",
     Status.VELOCITY_LIMIT: "a |qdot_d| above its joint's NAME_QDOT_MAX (the step is taken)",
     Status.JOINT_LIMIT: "a q_cmd outside NAME_Q_MIN .. NAME_Q_MAX (the step is taken)",
+    Status.SATURATED: "a joint held at a bound of the joint limit handling (the step is taken)",
+    Status.TASK_SCALED: "the task slowed down to stay within the joint limits (task_scale < 1)",
     Status.IMPLAUSIBLE_RESULT: "a |qdot_d| above NAME_QDOT_IMPLAUSIBLE (held)",
     Status.NOT_INITIALISED: "NAME_init has not accepted this controller (refused)",
 }
@@ -145,8 +151,9 @@ THRESHOLDS: tuple[Threshold, ...] = (
     Threshold(Status.SINGULAR_A, "a_ratio", False, "a_ratio"),
 )
 # The outputs a step must give finite (else NONFINITE_RESULT), in this order; a held step gives
-# for each its state (if it carries one) or zero.
+# for each its state if it is one of HELD_AT_STATE, else zero.
 GUARDED: tuple[str, ...] = ("q_cmd_next", "qdot_d", "ydot_d", "chi_f")
+HELD_AT_STATE: tuple[str, ...] = ("q_cmd_next", "chi_f")
 # checked on every computed step, with the thresholds: their bits hold the step
 RESULT_BOUNDS: tuple[JointBound, ...] = (
     JointBound(Status.IMPLAUSIBLE_RESULT, "qdot_d", "implausible"),
@@ -155,6 +162,23 @@ RESULT_BOUNDS: tuple[JointBound, ...] = (
 JOINT_BOUNDS: tuple[JointBound, ...] = (
     JointBound(Status.VELOCITY_LIMIT, "qdot_d", "velocity"),
     JointBound(Status.JOINT_LIMIT, "q_cmd_next", "position"),
+)
+
+
+@dataclass(frozen=True)
+class Flag:
+    """``bit`` of a taken step where an element of the output ``signal`` is not ``idle`` (the
+    limit handling's outputs: the saturation mask not 0, the task scaling not 1)."""
+
+    bit: Status
+    signal: str
+    idle: float
+
+
+# checked on a taken step: what the joint limit handling did (model/sns.py)
+FLAGS: tuple[Flag, ...] = (
+    Flag(Status.SATURATED, "saturation", 0.0),
+    Flag(Status.TASK_SCALED, "task_scale", 1.0),
 )
 
 
@@ -254,8 +278,17 @@ class StepRules:
         for g in GUARDED:
             finite = ca.logic_or(finite, part(g, Status.NONFINITE_RESULT, -big, big, True))
         check = check + int(Status.NONFINITE_RESULT) * finite
+        def flag(f: Flag) -> ca.SX:
+            sl = self.slices[f.signal]
+            v = out[sl.start : sl.stop]
+            acted = v[0] != f.idle
+            for i in range(1, v.shape[0]):
+                acted = ca.logic_or(acted, v[i] != f.idle)
+            return int(f.bit) * acted
+
         held = sum((bound(b) for b in RESULT_BOUNDS), ca.SX(0))
         warned = sum((bound(b) for b in JOINT_BOUNDS), ca.SX(0))
+        warned = warned + sum((flag(f) for f in FLAGS), ca.SX(0))
         n = n_step_inputs
         bad_in = _fails(step_in, np.full(n, -big), np.full(n, big), True) if n else ca.SX(0)
         bits = ca.vertcat(check, held, warned, int(Status.NONFINITE_INPUT) * bad_in)
@@ -264,11 +297,15 @@ class StepRules:
         self._warning_bits = 0
         for b in JOINT_BOUNDS:
             self._warning_bits |= int(b.bit)
+        for f in FLAGS:
+            self._warning_bits |= int(f.bit)
         states = {s.name: s.state for s in outputs}
         self._from_state = [
-            (self.slices[g], state_input(state)) for g in GUARDED if (state := states[g])
+            (self.slices[g], state_input(state))
+            for g in GUARDED
+            if g in HELD_AT_STATE and (state := states[g])
         ]
-        self._zeroed = [self.slices[g] for g in GUARDED if not states[g]]
+        self._zeroed = [self.slices[g] for g in GUARDED if g not in HELD_AT_STATE]
         self.limits = limits
 
     def check(self, out: np.ndarray) -> int:
@@ -289,7 +326,8 @@ class StepRules:
 
     def hold(self, out: np.ndarray, state: Mapping[str, np.ndarray]) -> None:
         """Replace the guarded outputs of a held step: the state (by its step input name,
-        q_cmd and chi_f_guess) and zeros."""
+        q_cmd and chi_f_guess) and zeros. The controller's state is then carried from these
+        outputs, as from a taken step's (the command's velocity becomes 0)."""
         for where, name in self._from_state:
             out[where] = state[name]
         for where in self._zeroed:

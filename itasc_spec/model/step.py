@@ -16,9 +16,11 @@ from itasc_spec.model.compliance import feature_compliance, joint_compliance, ou
 from itasc_spec.model.control import control_law, solve_joint_velocity
 from itasc_spec.model.forces import feature_forces, wrench_from_torques
 from itasc_spec.model.layout import Row, compliance_input, compliant_objects, rows_of
+from itasc_spec.model.limits import ROUNDING_GUARDS, joint_limits, joint_velocity_bounds
 from itasc_spec.model.linalg import column_ratio, hadamard_ratio, solve
 from itasc_spec.model.robot import RobotKinematics, robot_kinematics
 from itasc_spec.model.signals import Signal, signals
+from itasc_spec.model.sns import SNS_TOLERANCES, null_space_joints, sns_joint_velocity
 from itasc_spec.model.startup import (
     Startup,
     function_step,
@@ -82,6 +84,54 @@ class Model:
 
     @functools.cached_property
     def _expressions(self) -> dict[str, ca.SX]:
+        """Every output's expression (in double: the step Function's)."""
+        return self._expressions_in("double")
+
+    @functools.cache  # noqa: B019 (one Model, two precisions: kept as long as the model)
+    def _expressions_in(self, real: str) -> dict[str, ca.SX]:
+        """Every output's expression: the geometry and eq. 25 (:attr:`_core`), then the joint
+        velocity: eq. 8 within the joint limits (SNS, with the rounding tolerances of the C type
+        ``real`` the step is computed in) or, with ``solver.limits: off``, eq. 8."""
+        s, e = self._symbols, dict(self._core)
+        a, ydot = e.pop("_a"), e["ydot_d"]
+        args = (s["joint_weights"], s["conflict_weights"], s["damping"])
+        if self.spec.solver.limits:
+            lb, ub = joint_velocity_bounds(
+                joint_limits(self.spec.robot),
+                s["q_cmd"],
+                s["qdot_d_prev"],
+                s["period"],
+                ROUNDING_GUARDS[real],
+            )
+            tol = SNS_TOLERANCES[real]
+            res = sns_joint_velocity(a, ydot, *args, lb, ub, self.null_space_joints, tol)
+            qdot, scale, saturation = res.qdot, res.scale, res.saturation
+        else:
+            qdot, scale, saturation = solve_joint_velocity(a, ydot, *args), ca.SX(1.0), None
+        return {
+            **e,
+            "qdot_d": qdot,
+            "q_cmd_next": s["q_cmd"] + s["period"] * qdot,
+            "task_scale": scale,
+            "saturation": ca.SX.zeros(self.n, 1) if saturation is None else saturation,
+        }
+
+    @functools.cached_property
+    def null_space_joints(self) -> tuple[int, ...]:
+        """The joints that move most in the task's null space at the nominal pose (A there,
+        :func:`~itasc_spec.model.sns.null_space_joints`): where the limit handling's last stage
+        takes its null-space motion from. A at the warm start if the loop does not close at
+        nominal_q; () if A is not finite there."""
+        try:
+            inputs = self.default_inputs()
+        except SpecError:
+            inputs = self.default_inputs(chi=self.warm_start())
+        a = np.asarray(self._analysis(**inputs)["A"])
+        return null_space_joints(a) if np.isfinite(a).all() else ()
+
+    @functools.cached_property
+    def _core(self) -> dict[str, ca.SX]:
+        """The outputs but the joint velocity, and A as built (``_a``, for eq. 8)."""
         s = self._symbols
         q, tau_ext = s["q"], s["tau_ext"]
         kin = {o2: self.kinematics(q, o2) for o2 in sorted({t.o2 for t in self.spec.loop_tasks})}
@@ -150,14 +200,10 @@ class Model:
         ydot = control_law(
             s["w"], s["kp"], y, s["y_d"], s["y_d_dot"], c_y, tau_y, s["tau_y_d"], s["tau_y_d_dot"]
         )
-        qdot = solve_joint_velocity(
-            a, ydot, s["joint_weights"], s["conflict_weights"], s["damping"]
-        )
         a_full = ca.densify(a)
         a_w = a_full / ca.repmat(s["joint_weights"].T, a_full.shape[0], 1)
         return {
-            "qdot_d": qdot,
-            "q_cmd_next": s["q_cmd"] + s["period"] * qdot,
+            "_a": a,
             "chi_f": ca.vertcat(*chis),
             "closure_residual": ca.vertcat(*residuals),
             "y": y,
@@ -171,31 +217,39 @@ class Model:
             "a_ratio": hadamard_ratio(ca.mtimes(a_w, a_full.T)),
         }
 
-    def step_function(self) -> ca.Function:
+    def step_function(self, real: str = "double") -> ca.Function:
         """The controller step as a ``casadi.Function`` named after the spec: inputs and
         outputs by name (``model.inputs``, ``model.outputs``: shapes and units), values
-        CasADi ``DM`` (use :meth:`step` for NumPy)."""
-        return self._step
+        CasADi ``DM`` (use :meth:`step` for NumPy). ``real="float"``: the same step with the
+        limit handling's rounding tolerances of single precision, for a float C kernel."""
+        return self._step if real == "double" else self._step_in(real)
 
     def step(self, **inputs: Any) -> dict[str, np.ndarray]:
         """One controller step in NumPy: the step Function on ``inputs`` (by name), every
         output a float64 array, vectors 1-D and matrices 2-D, no CasADi ``DM``.
 
         The signals are required: ``q``, ``q_cmd``, ``tau_ext`` (n) [rad|m, N·m|N],
+        ``qdot_d_prev`` (n, the previous step's ``qdot_d``, 0 at the start) [rad/s|m/s],
         ``chi_f_guess`` (6 per loop task) [m|rad], ``y_d``, ``y_d_dot``, ``tau_y_d``,
         ``tau_y_d_dot`` (m) [m|rad, /s, N|N·m, /s]; the parameters (``w``, ``kp``, ...,
         ``period``, ``compliance_<object>``) default to :meth:`default_parameters`. Outputs:
         ``qdot_d``, ``q_cmd_next`` (n), ``chi_f`` (6T), ``closure_residual`` (T), ``y``,
         ``ydot_d``, ``tau_y`` (m), ``C_y`` (m×m), ``J_vkc`` (6T×6), ``A`` (m×n), ``jf_ratio``
-        (T) and ``a_ratio`` (1), the status checks' ratios; units in
-        ``model.outputs``. A wrong name or shape is a KeyError or ValueError naming it."""
+        (T) and ``a_ratio`` (1), the status checks' ratios, ``task_scale`` (1) and
+        ``saturation`` (n), what the joint limit handling did; units in ``model.outputs``. A wrong name or shape is a KeyError or ValueError naming it."""
         return numeric.call(
             self._step, self.inputs, self.outputs, inputs, self.default_parameters()
         )
 
     @functools.cached_property
     def _step(self) -> ca.Function:
-        s, e = self._symbols, self._expressions
+        return self._step_in("double")
+
+    @functools.cache  # noqa: B019
+    def _step_in(self, real: str) -> ca.Function:
+        if real not in SNS_TOLERANCES:
+            raise ValueError(f"no step in {real!r}: double or float")
+        s, e = self._symbols, self._expressions_in(real)
         ins = [s[x.name] for x in self.inputs]
         outs = [e[x.name] for x in self.outputs]
         return ca.Function(
@@ -209,7 +263,11 @@ class Model:
 
     def analysis_function(self) -> ca.Function:
         """The step's inputs → A (m×n), y, C_y, tau_y: for diagnostics and the inspect table."""
-        s, e = self._symbols, self._expressions
+        return self._analysis
+
+    @functools.cached_property
+    def _analysis(self) -> ca.Function:
+        s, e = self._symbols, self._core
         names = ["A", "y", "C_y", "tau_y", "chi_f", "closure_residual"]
         return ca.Function(
             f"{self.spec.name}_analysis",
@@ -245,27 +303,32 @@ class Model:
         return params
 
     def default_inputs(
-        self, q: np.ndarray | None = None, guess: np.ndarray | None = None
+        self,
+        q: np.ndarray | None = None,
+        guess: np.ndarray | None = None,
+        chi: np.ndarray | None = None,
     ) -> dict[str, np.ndarray]:
         """A complete, consistent set of step inputs at ``q`` (n, rad|m; default nominal_q),
         by input name: ``q_cmd = q``, ``tau_ext = 0`` (n), ``chi_f_guess`` the loops closed at
         q (:meth:`closed_chi` from ``guess``, 6 per loop task, m|rad), ``y_d`` the outputs there
         (m, m|rad: holding still), ``y_d_dot = tau_y_d = tau_y_d_dot = 0`` (m), and
-        :meth:`default_parameters`. A SpecError if a loop does not close at q."""
+        :meth:`default_parameters`; ``qdot_d_prev = 0`` (n: from rest). A SpecError if a loop
+        does not close at q. ``chi``: χ_f as given instead of the closed loop's."""
         q = np.array(self.spec.robot.nominal_q if q is None else q, dtype=float)
-        chi = self.closed_chi(q, guess)
+        chi = self.closed_chi(q, guess) if chi is None else np.asarray(chi, dtype=float)
         base = {
             "q": q,
             "q_cmd": q.copy(),
             "tau_ext": np.zeros(self.n),
             "chi_f_guess": chi,
+            "qdot_d_prev": np.zeros(self.n),
             "y_d": np.zeros(self.m),
             "y_d_dot": np.zeros(self.m),
             "tau_y_d": np.zeros(self.m),
             "tau_y_d_dot": np.zeros(self.m),
             **self.default_parameters(),
         }
-        base["y_d"] = self._step(**base)["y"].full().ravel()
+        base["y_d"] = self._analysis(**base)["y"].full().ravel()
         return base
 
     def warm_start(self) -> np.ndarray:

@@ -8,6 +8,7 @@ together, in file order; the parts are read by :mod:`~itasc_spec.spec.robot`,
 from __future__ import annotations
 
 import hashlib
+from dataclasses import replace
 from collections.abc import Mapping as AbcMapping
 from pathlib import Path
 
@@ -39,9 +40,12 @@ HERTZ_LIKE = (10.0, 1e5)  # [s] a "period" in here is a rate in Hz (10 Hz to 100
 TOP_KEYS = ("name", "description", "robot", "objects", "tasks", "solver", "control", "runtime")
 
 
-def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -> Spec:
+def load_spec(
+    path: str | Path, overrides: AbcMapping[str, str] | None = None, limits: bool | None = None
+) -> Spec:
     """Read, validate and freeze a spec. ``overrides`` maps an output to a mode, e.g.
     ``{"h": "force", "cyl.theta": "impedance:0.5"}``; see :func:`~itasc_spec.spec.modes.parse_mode`.
+    ``limits`` overrides ``solver.limits`` (a spec loaded so has its own sha256, as with modes).
 
     Raises a :class:`SpecError` (a :class:`~itasc_spec.errors.SpecErrors` if there are several)."""
     path = Path(path)
@@ -89,6 +93,11 @@ def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -
     digest.update(b"\0urdf\0" + Path(robot.urdf).read_bytes())
     for key in sorted(overrides.items()):
         digest.update(repr(key).encode())
+    applied = [f"{k}={v}" for k, v in sorted(overrides.items())]
+    if limits is not None:
+        digest.update(repr(("solver.limits", limits)).encode())
+        applied.append(f"solver.limits={'on' if limits else 'off'}")
+        solver = replace(solver, limits=limits)
     return Spec(
         name=name,
         source=str(path),
@@ -98,7 +107,7 @@ def load_spec(path: str | Path, overrides: AbcMapping[str, str] | None = None) -
         tasks=tasks,
         solver=solver,
         control=control[0],
-        overrides=tuple(f"{k}={v}" for k, v in sorted(overrides.items())),
+        overrides=tuple(applied),
         runtime=runtime or RuntimeSpec(),
         locations=key_locations(root),
     )
@@ -182,7 +191,8 @@ def _solver(node: Node | None, n: int | None, errors: Errors) -> SolverSpec:
     damping, iters = DEFAULT_DAMPING, DEFAULT_CLOSURE_ITERATIONS
     if node is None:
         return SolverSpec(weights, damping, iters)
-    m = Mapping(node, "solver", ("joint_weights", "damping", "closure_iterations"), errors)
+    keys = ("joint_weights", "damping", "closure_iterations", "limits")
+    m = Mapping(node, "solver", keys, errors)
     if (wnode := m.get("joint_weights")) is not None and n is not None:
         read = errors.attempt(as_broadcast, wnode, "solver.joint_weights", n, True, "")
         if read is not None:
@@ -193,7 +203,21 @@ def _solver(node: Node | None, n: int | None, errors: Errors) -> SolverSpec:
         damping = damping if value is None else value
     if (inode := m.get("closure_iterations")) is not None:
         iters = errors.attempt(as_int, inode, "solver.closure_iterations", 1, 50) or iters
-    return SolverSpec(weights, damping, iters)
+    limits = True
+    if (lnode := m.get("limits")) is not None:
+        read_limits = errors.attempt(_on_off, lnode, "solver.limits")
+        limits = limits if read_limits is None else read_limits
+    return SolverSpec(weights, damping, iters, limits)
+
+
+def _on_off(node: Node, key: str) -> bool:
+    """``on``/``off`` (YAML reads them, and true/false, yes/no, as booleans)."""
+    value = node.value
+    if isinstance(value, str) and value.lower() in ("on", "off"):
+        return value.lower() == "on"
+    if not isinstance(value, bool):
+        raise SpecError(node.loc, key, f"expected on or off, got {value!r}", "on, off")
+    return value
 
 
 def _runtime(node: Node | None, spec_dir: Path, errors: Errors) -> RuntimeSpec:

@@ -26,7 +26,17 @@ from itasc_spec.spec.reader import (
 from itasc_spec.spec.schema import JointInfo, Pose, RobotSpec
 from itasc_spec.spec.yaml_source import Node
 
-ROBOT_KEYS = ("urdf", "tip", "tool", "base", "joint_stiffness", "nominal_q", "velocity_limits")
+ROBOT_KEYS = (
+    "urdf",
+    "tip",
+    "tool",
+    "base",
+    "joint_stiffness",
+    "nominal_q",
+    "velocity_limits",
+    "acceleration_limits",
+    "position_margins",
+)
 
 
 URDF_VALID = (
@@ -93,6 +103,29 @@ def _nominal_q(node: Node, joints: tuple[JointInfo, ...], errors: Errors) -> tup
     return nominal
 
 
+def _margins(node: Node, joints: tuple[JointInfo, ...]) -> tuple[float, ...]:
+    """One margin for all joints or n, each >= 0 and leaving room between the joint's limits."""
+    n = len(joints)
+    valid = f"a number >= 0 or a list of {n} [rad or m], less than half of each joint's range"
+    if isinstance(node.value, list):
+        margins = as_vector(node, "robot.position_margins", n, valid)
+        items = [(node.value[i].loc, f"robot.position_margins[{i}]") for i in range(n)]
+    else:
+        margins = (as_float(node, "robot.position_margins", valid),) * n
+        items = [(node.loc, "robot.position_margins")] * n
+    for (loc, key), d, j in zip(items, margins, joints, strict=True):
+        if d < 0:
+            raise SpecError(loc, key, f"must be >= 0, got {d}", valid)
+        if 2 * d >= j.upper - j.lower:
+            raise SpecError(
+                loc,
+                key,
+                f"{d} leaves no room between the limits of {j.name} [{j.lower}, {j.upper}]",
+                valid,
+            )
+    return margins
+
+
 def _stiffness(m: Mapping, n: int) -> tuple[float, ...]:
     node = m.require("joint_stiffness", f"a positive number or {n} of them [N·m/rad]")
     stiffness = as_broadcast(node, "robot.joint_stiffness", n, True, "[N·m/rad]")
@@ -124,6 +157,15 @@ def robot(node: Node, spec_dir: Path, errors: Errors) -> RobotSpec | None:
         limits = errors.attempt(as_broadcast, vel_node, "robot.velocity_limits", n, True, unit)
         if limits is not None:
             joints = tuple(replace(j, velocity=v) for j, v in zip(joints, limits, strict=True))
+    if (acc_node := m.get("acceleration_limits")) is not None:
+        unit = "[rad/s² or m/s²]"
+        acc = errors.attempt(as_broadcast, acc_node, "robot.acceleration_limits", n, True, unit)
+        if acc is not None:
+            joints = tuple(replace(j, acceleration=a) for j, a in zip(joints, acc, strict=True))
+    if (margin_node := m.get("position_margins")) is not None:
+        margins = errors.attempt(_margins, margin_node, joints)
+        if margins is not None:
+            joints = tuple(replace(j, margin=d) for j, d in zip(joints, margins, strict=True))
     stiffness = errors.attempt(_stiffness, m, n)
     nominal: tuple[float, ...] | None = (0.0,) * n
     if (nq_node := m.get("nominal_q")) is not None:

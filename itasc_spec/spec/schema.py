@@ -61,6 +61,8 @@ class JointInfo:
     upper: float
     effort: float
     velocity: float = float("inf")  # [rad/s|m/s] the URDF's or robot.velocity_limits; inf: none
+    acceleration: float = float("inf")  # [rad/s²|m/s²] robot.acceleration_limits; inf: none
+    margin: float = 0.0  # [rad|m] robot.position_margins: kept from each position limit
 
 
 @dataclass(frozen=True)
@@ -148,6 +150,7 @@ class SolverSpec:
     joint_weights: tuple[float, ...]
     damping: float  # λ
     closure_iterations: int
+    limits: bool = True  # solver.limits: the joint limits held by SNS (on) or only reported (off)
 
 
 @dataclass(frozen=True)

@@ -62,22 +62,30 @@ if shutil.which("gcc") is None:
 
 DRIVERS = TESTS / "c"
 KEYS = ("cylinder", "two_task", "axis")
+# the C capsule also with solver.limits: off (today's controller: VELOCITY_LIMIT,
+# IMPLAUSIBLE_RESULT), fewer steps under ASan and not under valgrind (time: CI has 2 cores)
+C_KEYS = (*KEYS, "cylinder_off")
 ASAN_STEPS = 100_000  # per spec, under ASan + UBSan
+ASAN_OFF_STEPS = 20_000
 VALGRIND_STEPS = 10_000  # per spec, under valgrind (≈ 50x slower than native)
-SEEDS = {"cylinder": 1, "two_task": 2, "axis": 3}
+SEEDS = {"cylinder": 1, "two_task": 2, "axis": 3, "cylinder_off": 4}
 STEP_KINDS = (
     "ok",  # taken, no status bit
-    "warned",  # taken with warning bits only (SINGULAR_JF/_A, VELOCITY_LIMIT, JOINT_LIMIT)
+    "warned",  # taken with warning bits only (SINGULAR_JF/_A, the limits' bits)
     "held",
     "nonfinite_input",
     "closure_not_converged",
     "singular_jf",
     "singular_a",
     "nonfinite_result",
-    "velocity_limit",
     "joint_limit",
-    "implausible_result",
 )
+# with solver.limits: on every step is slowed down to the limits, and the scaled undamped ones
+# are checked for their direction; with off, today's warnings and holds
+LIMITS_KINDS = {
+    True: ("saturated", "task_scaled", "limits_direction"),
+    False: ("velocity_limit", "implausible_result"),
+}
 OTHER_KINDS = (
     "set_params_ok",
     "set_params_refused",
@@ -208,6 +216,7 @@ def shared_tables(manifest: dict) -> str:
             array("HD_QDOT_MAX", "velocity", "HUGE_VAL"),
             array("HD_Q_MIN", "lower", "-HUGE_VAL"),
             array("HD_Q_MAX", "upper", "HUGE_VAL"),
+            f"#define HD_LIMITS {int(bool(manifest['limits']))}",
         ]
     )
 
@@ -268,11 +277,12 @@ def special_table(capsule: Capsule) -> list[str]:
 def build_capsule(key: str, root: Path) -> Capsule:
     folder = root / key
     folder.mkdir(parents=True, exist_ok=True)
-    model = (
-        axis_model(folder)
-        if key == "axis"
-        else itasc_spec.load({"cylinder": CYLINDER_SPEC, "two_task": TWO_TASK_SPEC}[key])
-    )
+    if key == "axis":
+        model = axis_model(folder)
+    elif key == "cylinder_off":
+        model = itasc_spec.load(CYLINDER_SPEC, limits=False)
+    else:
+        model = itasc_spec.load({"cylinder": CYLINDER_SPEC, "two_task": TWO_TASK_SPEC}[key])
     out = folder / "controller"
     emit_and_build(model, out, build_library=False)
     capsule = Capsule(key, model, out, model.spec.name, special_configurations(model))
@@ -306,15 +316,19 @@ def build_all(capsules: dict[str, Capsule], sanitized: bool) -> dict[str, Path]:
 @pytest.fixture(scope="module")
 def capsules(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Capsule]:
     root = tmp_path_factory.mktemp("hostile")
-    return {k: build_capsule(k, root) for k in KEYS}
+    return {k: build_capsule(k, root) for k in C_KEYS}
 
 
 @pytest.fixture(scope="module")
 def asan_runs(capsules: dict[str, Capsule]) -> dict[str, Run]:
     exes = build_all(capsules, sanitized=True)
-    cmds = [[exes[k], str(SEEDS[k]), str(ASAN_STEPS)] for k in KEYS]
+    cmds = [[exes[k], str(SEEDS[k]), str(asan_steps(k))] for k in C_KEYS]
     runs = run_parallel(cmds, env=sanitizer_env(), timeout=300)
-    return dict(zip(KEYS, runs, strict=True))
+    return dict(zip(C_KEYS, runs, strict=True))
+
+
+def asan_steps(key: str) -> int:
+    return ASAN_OFF_STEPS if key == "cylinder_off" else ASAN_STEPS
 
 
 @pytest.fixture(scope="module")
@@ -322,7 +336,7 @@ def valgrind_runs(capsules: dict[str, Capsule]) -> dict[str, Run]:
     tool = valgrind()
     if tool is None:
         pytest.skip("valgrind is not installed")
-    exes = build_all(capsules, sanitized=False)
+    exes = build_all({k: capsules[k] for k in KEYS}, sanitized=False)
     cmds = [
         [tool, "-q", *VALGRIND_FLAGS, exes[k], str(SEEDS[k]), str(VALGRIND_STEPS)] for k in KEYS
     ]
@@ -330,28 +344,37 @@ def valgrind_runs(capsules: dict[str, Capsule]) -> dict[str, Run]:
     return dict(zip(KEYS, runs, strict=True))
 
 
-def check_run(run: Run, steps: int) -> dict[str, int]:
-    """A clean run of the driver: exit 0, no report, every status kind seen."""
+def check_run(run: Run, steps: int, limits: bool | None = None) -> dict[str, int]:
+    """A clean run of the driver: exit 0, no report, every status kind seen (with ``limits``,
+    those of the C capsule with solver.limits on or off)."""
     found = reports(run.stderr)
     assert run.returncode == 0 and not found, (run.returncode, found[:20], run.stderr[-4000:])
     counts = run.counts()
     assert counts["steps"] == steps, counts
     assert counts["violations"] == 0, counts
     assert counts["ok"] + counts["warned"] + counts["held"] == steps, counts
-    missing = [k for k in (*STEP_KINDS, *OTHER_KINDS) if counts.get(k, 0) == 0]
+    kinds = (*STEP_KINDS, *OTHER_KINDS, *LIMITS_KINDS.get(limits, ()))  # type: ignore[arg-type]
+    missing = [k for k in kinds if counts.get(k, 0) == 0]
     assert not missing, (missing, counts)
+    if limits:  # never too fast: no warning of it, nothing held as implausible
+        assert counts["velocity_limit"] == counts["implausible_result"] == 0, counts
     assert counts["invalid_params"] == 0, counts  # a step never sets it
     return counts
 
 
-@pytest.mark.parametrize("key", KEYS)
-def test_c_step_under_sanitizers(asan_runs: dict[str, Run], key: str) -> None:
-    check_run(asan_runs[key], ASAN_STEPS)
+@pytest.mark.parametrize("key", C_KEYS)
+def test_c_step_under_sanitizers(
+    asan_runs: dict[str, Run], capsules: dict[str, Capsule], key: str
+) -> None:
+    counts = check_run(asan_runs[key], asan_steps(key), capsules[key].model.spec.solver.limits)
+    print(key, {k: v for k, v in counts.items() if k.startswith("limits")})  # pytest -s
 
 
 @pytest.mark.parametrize("key", KEYS)
-def test_c_step_under_valgrind(valgrind_runs: dict[str, Run], key: str) -> None:
-    check_run(valgrind_runs[key], VALGRIND_STEPS)
+def test_c_step_under_valgrind(
+    valgrind_runs: dict[str, Run], capsules: dict[str, Capsule], key: str
+) -> None:
+    check_run(valgrind_runs[key], VALGRIND_STEPS, capsules[key].model.spec.solver.limits)
 
 
 # --- the FMU: the same through its fmi2 functions -------------------------------------------------
@@ -485,7 +508,7 @@ def fmus(capsules: dict[str, Capsule]) -> dict[str, Fmu]:
         import itasc_spec.backends.fmu  # noqa: F401
     except ImportError as exc:
         pytest.skip(f"the FMU backend is not available: {exc}")
-    return {k: build_fmu_sources(c) for k, c in capsules.items()}
+    return {k: build_fmu_sources(capsules[k]) for k in KEYS}
 
 
 @pytest.fixture(scope="module")

@@ -3,8 +3,9 @@
 The CasADi controller (the step Function driven from Python), the C library and the FMU are each
 emitted and opened through the backend contract (``backend(name).emit`` / ``.open``) and given
 the same sequence: a closed loop in which a perfect robot follows the C controller's command,
-with regular steps, set-point jumps beyond the joints' velocity limits, NaN/Inf in every per-step
-input, finite inputs so large that the step overflows or is implausible, joint jumps the closure
+with regular steps, set-point jumps beyond the joints' velocity limits (slowed down by the limit
+handling: SATURATED, TASK_SCALED; with ``solver.limits: off`` VELOCITY_LIMIT, or held as
+implausible), NaN/Inf in every per-step input, finite inputs so large that the step overflows, joint jumps the closure
 cannot follow, weight changes to 0 and 1, parameters each backend must refuse, a start beyond a
 joint limit, and (for the cylinder variant with r = 0 at nominal_q) a singular J_f. At every
 step the three report the same status and, within rounding, the same outputs (NaN where one is
@@ -63,7 +64,11 @@ def open_all(model: Model, root: Path) -> dict[str, Controller]:
 @pytest.fixture(scope="module")
 def rigs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Rig]]:
     root = tmp_path_factory.mktemp("parity")
-    models = {"cylinder": itasc_spec.load(CYLINDER_SPEC), "axis": axis_model(root)}
+    models = {
+        "cylinder": itasc_spec.load(CYLINDER_SPEC),
+        "cylinder_off": itasc_spec.load(CYLINDER_SPEC, limits=False),  # solver.limits: off
+        "axis": axis_model(root),
+    }
     built = {key: Rig(m, open_all(m, root / key)) for key, m in models.items()}
     yield built
     for rig in built.values():
@@ -221,25 +226,26 @@ def hostile(seq: Sequence) -> None:
         seq.step(f"beyond the limit {k}")
 
 
-@pytest.mark.parametrize("key", ["cylinder", "axis"])
+@pytest.mark.parametrize("key", ["cylinder", "cylinder_off", "axis"])
 def test_one_hostile_sequence_gives_the_same_status_and_outputs(
     rigs: dict[str, Rig], key: str
 ) -> None:
     rig = rigs[key]
-    hostile(Sequence(rig, seed={"cylinder": 11, "axis": 12}[key]))
+    hostile(Sequence(rig, seed={"cylinder": 11, "cylinder_off": 11, "axis": 12}[key]))
     refusals = (Status.INVALID_PARAMS, Status.NOT_INITIALISED)  # of calls, not of steps
     bits = {b.name: rig.counts.get(b, 0) for b in Status if b and b not in refusals}
-    wanted = [
-        "NONFINITE_INPUT",
-        "CLOSURE_NOT_CONVERGED",
-        "NONFINITE_RESULT",
-        "IMPLAUSIBLE_RESULT",
-        "JOINT_LIMIT",
-    ]
+    wanted = ["NONFINITE_INPUT", "CLOSURE_NOT_CONVERGED", "NONFINITE_RESULT", "JOINT_LIMIT"]
+    if rig.model.spec.solver.limits:  # the set-point jumps are slowed down: never too fast
+        wanted += ["SATURATED", "TASK_SCALED"]
+        assert bits["VELOCITY_LIMIT"] == bits["IMPLAUSIBLE_RESULT"] == 0, bits
+    else:  # today's controller: the jumps are too fast (a warning) or implausible (held)
+        wanted += ["IMPLAUSIBLE_RESULT"]
+        assert bits["SATURATED"] == bits["TASK_SCALED"] == 0, bits
     if key == "axis":  # r = 0 at nominal_q: J_f singular there
         wanted += ["SINGULAR_JF", "SINGULAR_A"]
-    else:  # the set-point jump; at r = 0 whether a step lands between the velocity limit
-        # and the implausible bound depends on the rounding at the singularity
+    elif not rig.model.spec.solver.limits:  # the set-point jump; at r = 0 whether a step
+        # lands between the velocity limit and the implausible bound depends on the rounding
+        # at the singularity
         wanted += ["VELOCITY_LIMIT"]
     assert all(bits[b] > 0 for b in wanted), bits
     assert 0 < rig.held < rig.steps, (rig.held, rig.steps)

@@ -270,6 +270,83 @@ static int step_under_test(HD_CTRL *c, const HD_INPUTS *in, HD_OUTPUTS *out) {
 #define step_under_test HD_STEP
 #endif
 
+/* ---- the joint limit handling (issue 11) on a taken step ------------------------------------
+ * the saturation mask and task scale are what the status says; with solver.limits: on every
+ * |qdot_d| is within its velocity limit, a q_cmd inside its position limits stays inside and
+ * one outside does not move further out, and (undamped, A regular, the task scaled) A qdot_d
+ * is s ydot_d: the same direction, slower */
+static long limits_scaled = 0, limits_saturated = 0, limits_direction = 0;
+static double limits_worst_direction = 0.0;
+
+static void limits_checks(const HD_CTRL *c, const snapshot *before, const HD_OUTPUTS *out,
+                          int status) {
+    int i, saturated = 0;
+    double s = out->task_scale;
+    for (i = 0; i < HD_NQ; ++i) {
+        double m = out->saturation[i];
+        HD_CHECK(m == 0.0 || m == 1.0 || m == -1.0, "saturation not -1, 0 or +1", status);
+        saturated |= m != 0.0;
+    }
+    HD_CHECK(s >= 0.0 && s <= 1.0, "task_scale outside [0, 1]", status);
+    HD_CHECK(!(status & HD_SATURATED) == !saturated, "SATURATED is not the saturation mask",
+             status);
+    HD_CHECK(!(status & HD_TASK_SCALED) == !(s != 1.0), "TASK_SCALED is not task_scale < 1",
+             status);
+    limits_saturated += saturated;
+    limits_scaled += s < 1.0;
+#if HD_LIMITS
+    HD_CHECK(!hd_exceeds(out->qdot_d, HD_QDOT_MAX, HD_NQ), "limits on: |qdot_d| > QDOT_MAX",
+             status);
+    for (i = 0; i < HD_NQ; ++i) {
+        double was = before->q_cmd[i], now = out->q_cmd[i];
+        double lo = HD_Q_MIN[i], hi = HD_Q_MAX[i];
+        if (was >= lo && was <= hi) {
+            HD_CHECK(now >= lo && now <= hi, "limits on: q_cmd left its position limits",
+                     status);
+        } else {
+            HD_CHECK(was < lo ? now >= was && now <= hi : now <= was && now >= lo,
+                     "limits on: q_cmd moved further beyond a position limit", status);
+        }
+    }
+    /* undamped and A regular (no SINGULAR_A): eq. 8 achieves ydot_d, A qdot0 = ydot_d; near a
+       singular A it does not, and SNS scales what it achieves (checked in Python) */
+    if (c->params.damping == 0.0 && s > 0.0 && s < 1.0 && !(status & HD_SINGULAR_A)) {
+        /* |A qdot_d - s ydot_d|_1 against s |ydot_d|_1, beyond the rounding of A qdot_d itself:
+           1e-13 sqrt(m trace(A W^-1 A^T)) ||qdot_d||_W, the floor model/sns.py accepts */
+        double err = 0.0, size = 0.0, a_size = 0.0, q_size = 0.0;
+        int r;
+        for (i = 0; i < HD_NQ; ++i) {
+            q_size += c->params.joint_weights[i] * out->qdot_d[i] * out->qdot_d[i];
+        }
+        for (r = 0; r < HD_NY; ++r) {
+            double aq = 0.0;
+            for (i = 0; i < HD_NQ; ++i) {
+                double a = out->A[r + HD_NY * i];
+                aq += a * out->qdot_d[i];
+                a_size += a * a / c->params.joint_weights[i];
+            }
+            err += fabs(aq - s * out->ydot_d[r]);
+            size += s * fabs(out->ydot_d[r]);
+        }
+        if (size > 0.0) {
+            double floor = 1e-13 * sqrt(HD_NY * a_size) * sqrt(q_size);
+            double rel = (err > floor ? err - floor : 0.0) / size;
+            ++limits_direction;
+            if (rel > limits_worst_direction) limits_worst_direction = rel;
+            if (rel > 1e-9) {
+                fprintf(stderr, "direction: s %.17g err %.3g size %.3g floor %.3g\n", s, err,
+                        size, floor);
+            }
+            HD_CHECK(rel <= 1e-9, "limits on: A qdot_d is not s ydot_d (task distorted)", status);
+        }
+    }
+#else
+    HD_CHECK(s == 1.0 && !saturated, "limits off: the task scaled or a joint saturated", status);
+#endif
+    (void)before;
+    (void)c;
+}
+
 /* ---- one step and its checks ----------------------------------------------------------------- */
 static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     HD_OUTPUTS *out = malloc(sizeof *out); /* not initialised: valgrind sees unwritten outputs */
@@ -297,8 +374,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     }
     if (status & HD_HOLDS) {
         ++steps_held;
-        HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT)), "held step with a limit bit",
-                 status);
+        HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT | HD_SATURATED | HD_TASK_SCALED)),
+                 "held step with a limit bit", status);
         HD_CHECK(memcmp(out->q_cmd, before.q_cmd, sizeof out->q_cmd) == 0,
                  "held step: q_cmd is not the previous command", status);
         HD_CHECK(hd_all_zero(out->qdot_d, HD_NQ), "held step: qdot_d not zero", status);
@@ -325,6 +402,7 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
                  "taken step: JOINT_LIMIT is not exactly q_cmd outside Q_MIN..Q_MAX", status);
         HD_CHECK(!hd_exceeds(out->qdot_d, HD_QDOT_IMPLAUSIBLE, HD_NQ),
                  "taken step: a |qdot_d| above QDOT_IMPLAUSIBLE", status);
+        limits_checks(c, &before, out, status);
         for (i = 0; i < HD_NQ; ++i) {
             if (fabs(out->qdot_d[i]) > 1e3) {
                 ++taken_fast; /* |qdot_d| > 1e3 rad/s taken: finite, so flagged, not held */
@@ -534,6 +612,9 @@ int main(int argc, char **argv) {
                KIND_NAMES[b], kind_held[b], KIND_NAMES[b], kind_ok[b]);
     }
     printf("taken_fast %ld\ntaken_fast_ok %ld\n", taken_fast, taken_fast_ok);
+    printf("limits_saturated %ld\nlimits_scaled %ld\nlimits_direction %ld\n", limits_saturated,
+           limits_scaled, limits_direction);
+    printf("limits_worst_direction %.3g\n", limits_worst_direction);
     printf("violations %ld\n", hd_violations);
     free(params);
     free(c);

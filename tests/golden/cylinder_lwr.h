@@ -52,16 +52,22 @@ typedef double cylinder_lwr_num;
 #define CYLINDER_LWR_INVALID_PARAMS 32 /* parameters refused: non-finite or out of range */
 #define CYLINDER_LWR_VELOCITY_LIMIT 64 /* a |qdot_d| above its joint's CYLINDER_LWR_QDOT_MAX (the step is taken) */
 #define CYLINDER_LWR_JOINT_LIMIT 128 /* a q_cmd outside CYLINDER_LWR_Q_MIN .. CYLINDER_LWR_Q_MAX (the step is taken) */
+#define CYLINDER_LWR_SATURATED 256 /* a joint held at a bound of the joint limit handling (the step is taken) */
+#define CYLINDER_LWR_TASK_SCALED 512 /* the task slowed down to stay within the joint limits (task_scale < 1) */
 #define CYLINDER_LWR_IMPLAUSIBLE_RESULT 1024 /* a |qdot_d| above CYLINDER_LWR_QDOT_IMPLAUSIBLE (held) */
 #define CYLINDER_LWR_NOT_INITIALISED 2048 /* CYLINDER_LWR_init has not accepted this controller (refused) */
 /* A step with one of these bits is held: it outputs the held q_cmd and zero velocities
- * (qdot_d, ydot_d) and leaves the state as it was. SINGULAR_JF/_A, VELOCITY_LIMIT and
- * JOINT_LIMIT alone are warnings. A step refused with NOT_INITIALISED outputs q_cmd = q. */
+ * (qdot_d, ydot_d) and leaves q_cmd and chi_f as they were (the command's velocity, the state
+ * the acceleration bound starts from, is 0). SINGULAR_JF/_A, VELOCITY_LIMIT, JOINT_LIMIT,
+ * SATURATED and TASK_SCALED alone are warnings. A step refused with NOT_INITIALISED outputs
+ * q_cmd = q. */
 #define CYLINDER_LWR_HOLDS 3091
 
 /* joint velocity limits [rad/s|m/s] (the URDF's <limit velocity> or the spec's
  * robot.velocity_limits; HUGE_VAL: none): a taken step with |qdot_d[i]| above one has the
- * VELOCITY_LIMIT bit. qdot_d itself is not limited. */
+ * VELOCITY_LIMIT bit. The step keeps qdot_d within the joint limits
+ * (solver.limits: on): the saturation output and the SATURATED and TASK_SCALED bits say
+ * when that acted. */
 #define CYLINDER_LWR_QDOT_MAX {1.91986217719, 1.91986217719, 2.23402144255, 2.23402144255, 3.56047167407, 3.21140582367, 3.21140582367}
 
 /* |qdot_d| [rad/s|m/s] beyond what any limit allows (10 x the velocity limit; 100 for a joint without one): a step
@@ -69,7 +75,7 @@ typedef double cylinder_lwr_num;
 #define CYLINDER_LWR_QDOT_IMPLAUSIBLE {19.1986217719, 19.1986217719, 22.3402144255, 22.3402144255, 35.6047167407, 32.1140582367, 32.1140582367}
 
 /* joint position limits [rad|m] (the URDF's <limit lower upper>; -/+HUGE_VAL: none): a taken
- * step whose q_cmd leaves them has the JOINT_LIMIT bit. q_cmd itself is not limited. */
+ * step whose q_cmd leaves them has the JOINT_LIMIT bit. */
 #define CYLINDER_LWR_Q_MIN {-2.96705972839, -2.09439510239, -2.96705972839, -2.09439510239, -2.96705972839, -2.09439510239, -2.96705972839}
 #define CYLINDER_LWR_Q_MAX {2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239, 2.96705972839, 2.09439510239, 2.96705972839}
 
@@ -119,7 +125,7 @@ typedef struct {
 
 /* results of one step */
 typedef struct {
-    cylinder_lwr_num qdot_d[CYLINDER_LWR_NQ]; /* desired joint velocities (eq. 8) [rad/s|m/s] */
+    cylinder_lwr_num qdot_d[CYLINDER_LWR_NQ]; /* desired joint velocities (eq. 8, within the joint limits: SNS) [rad/s|m/s] */
     cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ]; /* joint command q_cmd + period*qdot_d [rad|m] */
     cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]; /* feature coordinates after loop closure [m|rad] */
     cylinder_lwr_num closure_residual[CYLINDER_LWR_NT]; /* |loop-closure error| per task [m|rad] */
@@ -131,6 +137,8 @@ typedef struct {
     cylinder_lwr_num A[CYLINDER_LWR_NY * CYLINDER_LWR_NQ]; /* A = C_q - C_f J_f^-1 J_q of eq. 8 [1], 6x7 column-major */
     cylinder_lwr_num jf_ratio[CYLINDER_LWR_NT]; /* Hadamard ratio |det J_f| / prod of its column norms, per task: 1 orthogonal, 0 singular [1] */
     cylinder_lwr_num a_ratio; /* Hadamard ratio sqrt(det G / prod G_ii) of the rows of A, G = A W_q^-1 A^T: 0 singular [1] */
+    cylinder_lwr_num task_scale; /* task scaling s of the joint limit handling: 1 the whole of ydot_d, < 1 slowed along its direction so that every joint stays within its bounds [1] */
+    cylinder_lwr_num saturation[CYLINDER_LWR_NQ]; /* per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free [1] */
     int status; /* CYLINDER_LWR_OK or a combination of the status bits */
 } cylinder_lwr_outputs;
 
@@ -144,6 +152,7 @@ typedef struct {
     cylinder_lwr_params params;
     cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ]; /* state: the joint command [rad|m] */
     cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]; /* state: feature coordinates, warm start of the closure */
+    cylinder_lwr_num qdot_d[CYLINDER_LWR_NQ]; /* state: the last command's joint velocity [rad/s|m/s], 0 after a hold */
     cylinder_lwr_inputs init_in; /* scratch of init */
     cylinder_lwr_outputs init_out; /* scratch of init and eval */
     cylinder_lwr_num su_chi[CYLINDER_LWR_NCHI]; /* scratch of close_loop: the search's iterate */
@@ -189,7 +198,8 @@ int cylinder_lwr_params_refusal(const cylinder_lwr_params *p, const char **why);
  * cylinder_lwr_init has not accepted (CYLINDER_LWR_NOT_INITIALISED). */
 int cylinder_lwr_set_params(cylinder_lwr_controller *c, const cylinder_lwr_params *params);
 
-/* Overwrites the state (q_cmd and the closure's warm start chi_f); refused if non-finite
+/* Overwrites the state (q_cmd and the closure's warm start chi_f; the command's velocity
+ * qdot_d becomes 0: the command starts from rest); refused if non-finite
  * (CYLINDER_LWR_NONFINITE_INPUT) or not initialised (CYLINDER_LWR_NOT_INITIALISED). */
 int cylinder_lwr_set_state(cylinder_lwr_controller *c, const cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ], const cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]);
 
@@ -197,8 +207,8 @@ int cylinder_lwr_set_state(cylinder_lwr_controller *c, const cylinder_lwr_num q_
 void cylinder_lwr_get_state(const cylinder_lwr_controller *c, cylinder_lwr_num q_cmd[CYLINDER_LWR_NQ], cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]);
 
 /* One controller period: closes the loop from the state, computes qdot_d and the next
- * q_cmd = q_cmd + period * qdot_d, and keeps q_cmd and chi_f for the next call (unless the
- * step is held, see CYLINDER_LWR_HOLDS). Returns out->status. On a controller cylinder_lwr_init has not
+ * q_cmd = q_cmd + period * qdot_d, and keeps q_cmd, chi_f and qdot_d for the next call (a
+ * held step keeps q_cmd and chi_f and sets qdot_d to 0, see CYLINDER_LWR_HOLDS). Returns out->status. On a controller cylinder_lwr_init has not
  * accepted it refuses (CYLINDER_LWR_NOT_INITIALISED): q_cmd = in->q, zero velocities, the rest NaN,
  * the controller untouched. */
 int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out);

@@ -199,6 +199,9 @@ int cylinder_lwr_set_state(cylinder_lwr_controller *c, const cylinder_lwr_num q_
     for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
         c->chi_f[i] = chi_f[i];
     }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        c->qdot_d[i] = 0; /* a command set from outside starts from rest */
+    }
     return CYLINDER_LWR_OK;
 }
 
@@ -217,18 +220,19 @@ static void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inp
     c->arg[1] = c->q_cmd;
     c->arg[2] = in->tau_ext;
     c->arg[3] = c->chi_f;
-    c->arg[4] = in->y_d;
-    c->arg[5] = in->y_d_dot;
-    c->arg[6] = in->tau_y_d;
-    c->arg[7] = in->tau_y_d_dot;
-    c->arg[8] = c->params.w;
-    c->arg[9] = c->params.kp;
-    c->arg[10] = c->params.conflict_weights;
-    c->arg[11] = c->params.joint_stiffness;
-    c->arg[12] = c->params.joint_weights;
-    c->arg[13] = &c->params.damping;
-    c->arg[14] = &c->params.period;
-    c->arg[15] = c->params.compliance_cylinder;
+    c->arg[4] = c->qdot_d;
+    c->arg[5] = in->y_d;
+    c->arg[6] = in->y_d_dot;
+    c->arg[7] = in->tau_y_d;
+    c->arg[8] = in->tau_y_d_dot;
+    c->arg[9] = c->params.w;
+    c->arg[10] = c->params.kp;
+    c->arg[11] = c->params.conflict_weights;
+    c->arg[12] = c->params.joint_stiffness;
+    c->arg[13] = c->params.joint_weights;
+    c->arg[14] = &c->params.damping;
+    c->arg[15] = &c->params.period;
+    c->arg[16] = c->params.compliance_cylinder;
     c->res[0] = out->qdot_d;
     c->res[1] = out->q_cmd;
     c->res[2] = out->chi_f;
@@ -241,6 +245,8 @@ static void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inp
     c->res[9] = out->A;
     c->res[10] = out->jf_ratio;
     c->res[11] = &out->a_ratio;
+    c->res[12] = &out->task_scale;
+    c->res[13] = out->saturation;
 }
 
 /* status bits of a kernel result in out */
@@ -368,6 +374,10 @@ static void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
         out->jf_ratio[i] = (cylinder_lwr_num)NAN;
     }
     out->a_ratio = (cylinder_lwr_num)NAN;
+    out->task_scale = (cylinder_lwr_num)NAN;
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        out->saturation[i] = (cylinder_lwr_num)NAN;
+    }
     (void)i;
 }
 
@@ -403,6 +413,7 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
     }
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         c->q_cmd[i] = q0[i];
+        c->qdot_d[i] = 0;
     }
     status = cylinder_lwr_close_loop(c, q0, c->chi_f);
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
@@ -456,6 +467,9 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
           cylinder_lwr_finite(in->tau_y_d_dot, CYLINDER_LWR_NY))) {
         cylinder_lwr_hold(c, out);
         cylinder_lwr_not_computed(out);
+        for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+            c->qdot_d[i] = 0; /* the held command stands still */
+        }
         out->status = CYLINDER_LWR_NONFINITE_INPUT;
         return out->status;
     }
@@ -479,10 +493,19 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
             if (out->q_cmd[i] < q_min[i] || out->q_cmd[i] > q_max[i]) {
                 status |= CYLINDER_LWR_JOINT_LIMIT;
             }
+            if (out->saturation[i] != 0) {
+                status |= CYLINDER_LWR_SATURATED;
+            }
+        }
+        if (out->task_scale != 1) {
+            status |= CYLINDER_LWR_TASK_SCALED;
         }
         for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
             c->chi_f[i] = out->chi_f[i];
         }
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        c->qdot_d[i] = out->qdot_d[i]; /* taken: the command's velocity; held: 0 */
     }
     out->status = status;
     return status;
@@ -501,6 +524,8 @@ int cylinder_lwr_eval(cylinder_lwr_controller *c, const cylinder_lwr_num *const 
     c->res[9] = res[9];
     c->res[10] = res[10];
     c->res[11] = res[11];
+    c->res[12] = res[12];
+    c->res[13] = res[13];
     return cylinder_lwr_kernel(arg, c->res, c->iw, c->w);
 }
 

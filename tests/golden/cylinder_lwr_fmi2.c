@@ -22,8 +22,8 @@
 #include "cylinder_lwr.h"
 
 #define CYLINDER_LWR_FMU_GUID "{<guid>}"
-#define CYLINDER_LWR_FMU_NREAL 263u /* Real value references 0 ... NREAL-1 */
-#define CYLINDER_LWR_FMU_STATUS_VR 263u /* the Integer output status */
+#define CYLINDER_LWR_FMU_NREAL 271u /* Real value references 0 ... NREAL-1 */
+#define CYLINDER_LWR_FMU_STATUS_VR 271u /* the Integer output status */
 #define CYLINDER_LWR_FMU_STEP_TOL 1e-06 /* |h - n period| <= STEP_TOL period: n periods */
 #define CYLINDER_LWR_FMU_MAX_STEPS 1000 /* periods in one fmi2DoStep at most */
 /* fmi2DoStep's currentCommunicationPoint must be the FMU's time within
@@ -77,6 +77,7 @@ typedef struct {
     cylinder_lwr_outputs out;
     double q_cmd[CYLINDER_LWR_NQ];
     double chi_f[CYLINDER_LWR_NCHI];
+    double qdot_d[CYLINDER_LWR_NQ]; /* the command's velocity (the acceleration bound's start) */
     double time;
     int mode;
     int init_done;
@@ -113,14 +114,16 @@ static const cylinder_lwr_fmu_block cylinder_lwr_blocks[] = {
     {"A", 149u, 42u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.A)},
     {"jf_ratio", 191u, 1u, 1u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.jf_ratio)},
     {"a_ratio", 192u, 1u, 1u, 1, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.a_ratio)},
-    {"w", 193u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.w)},
-    {"kp", 199u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.kp)},
-    {"conflict_weights", 205u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.conflict_weights)},
-    {"joint_stiffness", 211u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_stiffness)},
-    {"joint_weights", 218u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_weights)},
-    {"damping", 225u, 1u, 1u, 1, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.damping)},
-    {"period", 226u, 1u, 1u, 1, CYLINDER_LWR_B_FIXED, offsetof(cylinder_lwr_fmu, params.period)},
-    {"compliance_cylinder", 227u, 36u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.compliance_cylinder)},
+    {"task_scale", 193u, 1u, 1u, 1, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.task_scale)},
+    {"saturation", 194u, 7u, 7u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.saturation)},
+    {"w", 201u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.w)},
+    {"kp", 207u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.kp)},
+    {"conflict_weights", 213u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.conflict_weights)},
+    {"joint_stiffness", 219u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_stiffness)},
+    {"joint_weights", 226u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_weights)},
+    {"damping", 233u, 1u, 1u, 1, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.damping)},
+    {"period", 234u, 1u, 1u, 1, CYLINDER_LWR_B_FIXED, offsetof(cylinder_lwr_fmu, params.period)},
+    {"compliance_cylinder", 235u, 36u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.compliance_cylinder)},
 };
 
 static const char *const cylinder_lwr_log_names[CYLINDER_LWR_N_LOG] = {
@@ -187,9 +190,10 @@ static const unsigned char cylinder_lwr_block_of[CYLINDER_LWR_FMU_NREAL] = {
     14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14, 14,
     14, 14, 14, 14, 14, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15,
     15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 16,
-    17, 18, 18, 18, 18, 18, 18, 19, 19, 19, 19, 19, 19, 20, 20, 20, 20, 20, 20, 21, 21, 21, 21, 21,
-    21, 21, 22, 22, 22, 22, 22, 22, 22, 23, 24, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25,
-    25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25, 25,
+    17, 18, 19, 19, 19, 19, 19, 19, 19, 20, 20, 20, 20, 20, 20, 21, 21, 21, 21, 21, 21, 22, 22, 22,
+    22, 22, 22, 23, 23, 23, 23, 23, 23, 23, 24, 24, 24, 24, 24, 24, 24, 25, 26, 27, 27, 27, 27, 27,
+    27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27,
+    27, 27, 27, 27, 27, 27, 27,
 };
 
 static const cylinder_lwr_fmu_block *cylinder_lwr_block(fmi2ValueReference vr) {
@@ -276,6 +280,14 @@ static void cylinder_lwr_status_text(char *buf, size_t n, int status) {
     }
     if ((status & 128) && used < n) {
         int k = snprintf(buf + used, n - used, "%sJOINT_LIMIT", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
+    if ((status & 256) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sSATURATED", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
+    if ((status & 512) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sTASK_SCALED", used ? "|" : "");
         used += k > 0 ? (size_t)k : 0u;
     }
     if ((status & 1024) && used < n) {
@@ -796,6 +808,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     st->in = s->in;
     st->out = s->out;
     cylinder_lwr_get_state(&s->c, st->q_cmd, st->chi_f);
+    memcpy(st->qdot_d, s->c.qdot_d, sizeof st->qdot_d);
     st->time = s->time;
     st->mode = s->mode;
     st->init_done = s->init_done;
@@ -821,12 +834,14 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
         /* the capsule started again from the state's parameters (its period too) and state;
            not refused for a state that passed the checksum: its values were accepted once */
         if (!cylinder_lwr_all_finite(st->chi_f, CYLINDER_LWR_NCHI) ||
+            !cylinder_lwr_all_finite(st->qdot_d, CYLINDER_LWR_NQ) ||
             (cylinder_lwr_init(&s->c, &st->params, st->q_cmd) &
              (CYLINDER_LWR_INVALID_PARAMS | CYLINDER_LWR_NONFINITE_INPUT)) != 0 ||
             cylinder_lwr_set_state(&s->c, st->q_cmd, st->chi_f) != CYLINDER_LWR_OK) {
             cylinder_lwr_log(s, fmi2Error, CYLINDER_LWR_LOG_ERROR, "fmi2SetFMUstate: the state holds invalid values");
             return fmi2Error;
         }
+        memcpy(s->c.qdot_d, st->qdot_d, sizeof s->c.qdot_d);
     }
     s->params = st->params;
     s->in = st->in;

@@ -440,7 +440,7 @@
       valueReference="38"
       causality="output"
       variability="discrete"
-      description="desired joint velocities (eq. 8): lwr_joint_1">
+      description="desired joint velocities (eq. 8, within the joint limits: SNS): lwr_joint_1">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- 40 -->
@@ -449,7 +449,7 @@
       valueReference="39"
       causality="output"
       variability="discrete"
-      description="desired joint velocities (eq. 8): lwr_joint_2">
+      description="desired joint velocities (eq. 8, within the joint limits: SNS): lwr_joint_2">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- 41 -->
@@ -458,7 +458,7 @@
       valueReference="40"
       causality="output"
       variability="discrete"
-      description="desired joint velocities (eq. 8): lwr_joint_3">
+      description="desired joint velocities (eq. 8, within the joint limits: SNS): lwr_joint_3">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- 42 -->
@@ -467,7 +467,7 @@
       valueReference="41"
       causality="output"
       variability="discrete"
-      description="desired joint velocities (eq. 8): lwr_joint_4">
+      description="desired joint velocities (eq. 8, within the joint limits: SNS): lwr_joint_4">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- 43 -->
@@ -476,7 +476,7 @@
       valueReference="42"
       causality="output"
       variability="discrete"
-      description="desired joint velocities (eq. 8): lwr_joint_5">
+      description="desired joint velocities (eq. 8, within the joint limits: SNS): lwr_joint_5">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- 44 -->
@@ -485,7 +485,7 @@
       valueReference="43"
       causality="output"
       variability="discrete"
-      description="desired joint velocities (eq. 8): lwr_joint_6">
+      description="desired joint velocities (eq. 8, within the joint limits: SNS): lwr_joint_6">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- 45 -->
@@ -494,7 +494,7 @@
       valueReference="44"
       causality="output"
       variability="discrete"
-      description="desired joint velocities (eq. 8): lwr_joint_7">
+      description="desired joint velocities (eq. 8, within the joint limits: SNS): lwr_joint_7">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- 46 -->
@@ -1831,641 +1831,713 @@
     </ScalarVariable>
     <!-- 194 -->
     <ScalarVariable
-      name="w[1]"
+      name="task_scale"
       valueReference="193"
+      causality="output"
+      variability="discrete"
+      description="task scaling s of the joint limit handling: 1 the whole of ydot_d, &lt; 1 slowed along its direction so that every joint stays within its bounds">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 195 -->
+    <ScalarVariable
+      name="saturation[1]"
+      valueReference="194"
+      causality="output"
+      variability="discrete"
+      description="per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free: lwr_joint_1">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 196 -->
+    <ScalarVariable
+      name="saturation[2]"
+      valueReference="195"
+      causality="output"
+      variability="discrete"
+      description="per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free: lwr_joint_2">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 197 -->
+    <ScalarVariable
+      name="saturation[3]"
+      valueReference="196"
+      causality="output"
+      variability="discrete"
+      description="per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free: lwr_joint_3">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 198 -->
+    <ScalarVariable
+      name="saturation[4]"
+      valueReference="197"
+      causality="output"
+      variability="discrete"
+      description="per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free: lwr_joint_4">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 199 -->
+    <ScalarVariable
+      name="saturation[5]"
+      valueReference="198"
+      causality="output"
+      variability="discrete"
+      description="per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free: lwr_joint_5">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 200 -->
+    <ScalarVariable
+      name="saturation[6]"
+      valueReference="199"
+      causality="output"
+      variability="discrete"
+      description="per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free: lwr_joint_6">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 201 -->
+    <ScalarVariable
+      name="saturation[7]"
+      valueReference="200"
+      causality="output"
+      variability="discrete"
+      description="per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free: lwr_joint_7">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 202 -->
+    <ScalarVariable
+      name="w[1]"
+      valueReference="201"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.h">
       <Real start="0.8" unit="1"/>
     </ScalarVariable>
-    <!-- 195 -->
+    <!-- 203 -->
     <ScalarVariable
       name="w[2]"
-      valueReference="194"
+      valueReference="202"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.theta">
       <Real start="0.8" unit="1"/>
     </ScalarVariable>
-    <!-- 196 -->
+    <!-- 204 -->
     <ScalarVariable
       name="w[3]"
-      valueReference="195"
+      valueReference="203"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.r">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 197 -->
+    <!-- 205 -->
     <ScalarVariable
       name="w[4]"
-      valueReference="196"
+      valueReference="204"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.alpha">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 198 -->
+    <!-- 206 -->
     <ScalarVariable
       name="w[5]"
-      valueReference="197"
+      valueReference="205"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.beta">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 199 -->
+    <!-- 207 -->
     <ScalarVariable
       name="w[6]"
-      valueReference="198"
+      valueReference="206"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.gamma">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 200 -->
+    <!-- 208 -->
     <ScalarVariable
       name="kp[1]"
-      valueReference="199"
+      valueReference="207"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.h">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 201 -->
+    <!-- 209 -->
     <ScalarVariable
       name="kp[2]"
-      valueReference="200"
+      valueReference="208"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.theta">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 202 -->
+    <!-- 210 -->
     <ScalarVariable
       name="kp[3]"
-      valueReference="201"
+      valueReference="209"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.r">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 203 -->
+    <!-- 211 -->
     <ScalarVariable
       name="kp[4]"
-      valueReference="202"
+      valueReference="210"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.alpha">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 204 -->
+    <!-- 212 -->
     <ScalarVariable
       name="kp[5]"
-      valueReference="203"
+      valueReference="211"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.beta">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 205 -->
+    <!-- 213 -->
     <ScalarVariable
       name="kp[6]"
-      valueReference="204"
+      valueReference="212"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.gamma">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 206 -->
+    <!-- 214 -->
     <ScalarVariable
       name="conflict_weights[1]"
-      valueReference="205"
+      valueReference="213"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.h">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 207 -->
+    <!-- 215 -->
     <ScalarVariable
       name="conflict_weights[2]"
-      valueReference="206"
+      valueReference="214"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.theta">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 208 -->
+    <!-- 216 -->
     <ScalarVariable
       name="conflict_weights[3]"
-      valueReference="207"
+      valueReference="215"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.r">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 209 -->
+    <!-- 217 -->
     <ScalarVariable
       name="conflict_weights[4]"
-      valueReference="208"
+      valueReference="216"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.alpha">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 210 -->
+    <!-- 218 -->
     <ScalarVariable
       name="conflict_weights[5]"
-      valueReference="209"
+      valueReference="217"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.beta">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 211 -->
+    <!-- 219 -->
     <ScalarVariable
       name="conflict_weights[6]"
-      valueReference="210"
+      valueReference="218"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.gamma">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 212 -->
+    <!-- 220 -->
     <ScalarVariable
       name="joint_stiffness[1]"
-      valueReference="211"
+      valueReference="219"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_1">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 213 -->
+    <!-- 221 -->
     <ScalarVariable
       name="joint_stiffness[2]"
-      valueReference="212"
+      valueReference="220"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_2">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 214 -->
+    <!-- 222 -->
     <ScalarVariable
       name="joint_stiffness[3]"
-      valueReference="213"
+      valueReference="221"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_3">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 215 -->
+    <!-- 223 -->
     <ScalarVariable
       name="joint_stiffness[4]"
-      valueReference="214"
+      valueReference="222"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_4">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 216 -->
+    <!-- 224 -->
     <ScalarVariable
       name="joint_stiffness[5]"
-      valueReference="215"
+      valueReference="223"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_5">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 217 -->
+    <!-- 225 -->
     <ScalarVariable
       name="joint_stiffness[6]"
-      valueReference="216"
+      valueReference="224"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_6">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 218 -->
+    <!-- 226 -->
     <ScalarVariable
       name="joint_stiffness[7]"
-      valueReference="217"
+      valueReference="225"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_7">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 219 -->
+    <!-- 227 -->
     <ScalarVariable
       name="joint_weights[1]"
-      valueReference="218"
+      valueReference="226"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_1">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 220 -->
+    <!-- 228 -->
     <ScalarVariable
       name="joint_weights[2]"
-      valueReference="219"
+      valueReference="227"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_2">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 221 -->
+    <!-- 229 -->
     <ScalarVariable
       name="joint_weights[3]"
-      valueReference="220"
+      valueReference="228"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_3">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 222 -->
+    <!-- 230 -->
     <ScalarVariable
       name="joint_weights[4]"
-      valueReference="221"
+      valueReference="229"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_4">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 223 -->
+    <!-- 231 -->
     <ScalarVariable
       name="joint_weights[5]"
-      valueReference="222"
+      valueReference="230"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_5">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 224 -->
+    <!-- 232 -->
     <ScalarVariable
       name="joint_weights[6]"
-      valueReference="223"
+      valueReference="231"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_6">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 225 -->
+    <!-- 233 -->
     <ScalarVariable
       name="joint_weights[7]"
-      valueReference="224"
+      valueReference="232"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_7">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 226 -->
+    <!-- 234 -->
     <ScalarVariable
       name="damping"
-      valueReference="225"
+      valueReference="233"
       causality="parameter"
       variability="tunable"
       description="solver damping lambda">
       <Real start="0.01" unit="1"/>
     </ScalarVariable>
-    <!-- 227 -->
+    <!-- 235 -->
     <ScalarVariable
       name="period"
-      valueReference="226"
+      valueReference="234"
       causality="parameter"
       variability="fixed"
       description="controller period">
       <Real start="0.001" unit="s"/>
     </ScalarVariable>
-    <!-- 228 -->
+    <!-- 236 -->
     <ScalarVariable
       name="compliance_cylinder[1,1]"
-      valueReference="227"
+      valueReference="235"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per f_x">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 229 -->
+    <!-- 237 -->
     <ScalarVariable
       name="compliance_cylinder[1,2]"
-      valueReference="233"
+      valueReference="241"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per f_y">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 230 -->
+    <!-- 238 -->
     <ScalarVariable
       name="compliance_cylinder[1,3]"
-      valueReference="239"
+      valueReference="247"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per f_z">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 231 -->
+    <!-- 239 -->
     <ScalarVariable
       name="compliance_cylinder[1,4]"
-      valueReference="245"
+      valueReference="253"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per m_x">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 232 -->
+    <!-- 240 -->
     <ScalarVariable
       name="compliance_cylinder[1,5]"
-      valueReference="251"
+      valueReference="259"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per m_y">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 233 -->
+    <!-- 241 -->
     <ScalarVariable
       name="compliance_cylinder[1,6]"
-      valueReference="257"
+      valueReference="265"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per m_z">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 234 -->
+    <!-- 242 -->
     <ScalarVariable
       name="compliance_cylinder[2,1]"
-      valueReference="228"
+      valueReference="236"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per f_x">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 235 -->
+    <!-- 243 -->
     <ScalarVariable
       name="compliance_cylinder[2,2]"
-      valueReference="234"
+      valueReference="242"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per f_y">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 236 -->
+    <!-- 244 -->
     <ScalarVariable
       name="compliance_cylinder[2,3]"
-      valueReference="240"
+      valueReference="248"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per f_z">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 237 -->
+    <!-- 245 -->
     <ScalarVariable
       name="compliance_cylinder[2,4]"
-      valueReference="246"
+      valueReference="254"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per m_x">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 238 -->
+    <!-- 246 -->
     <ScalarVariable
       name="compliance_cylinder[2,5]"
-      valueReference="252"
+      valueReference="260"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per m_y">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 239 -->
+    <!-- 247 -->
     <ScalarVariable
       name="compliance_cylinder[2,6]"
-      valueReference="258"
+      valueReference="266"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per m_z">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 240 -->
+    <!-- 248 -->
     <ScalarVariable
       name="compliance_cylinder[3,1]"
-      valueReference="229"
+      valueReference="237"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per f_x">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 241 -->
+    <!-- 249 -->
     <ScalarVariable
       name="compliance_cylinder[3,2]"
-      valueReference="235"
+      valueReference="243"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per f_y">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 242 -->
+    <!-- 250 -->
     <ScalarVariable
       name="compliance_cylinder[3,3]"
-      valueReference="241"
+      valueReference="249"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per f_z">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 243 -->
+    <!-- 251 -->
     <ScalarVariable
       name="compliance_cylinder[3,4]"
-      valueReference="247"
+      valueReference="255"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per m_x">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 244 -->
+    <!-- 252 -->
     <ScalarVariable
       name="compliance_cylinder[3,5]"
-      valueReference="253"
+      valueReference="261"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per m_y">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 245 -->
+    <!-- 253 -->
     <ScalarVariable
       name="compliance_cylinder[3,6]"
-      valueReference="259"
+      valueReference="267"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per m_z">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 246 -->
+    <!-- 254 -->
     <ScalarVariable
       name="compliance_cylinder[4,1]"
-      valueReference="230"
+      valueReference="238"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per f_x">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 247 -->
+    <!-- 255 -->
     <ScalarVariable
       name="compliance_cylinder[4,2]"
-      valueReference="236"
+      valueReference="244"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per f_y">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 248 -->
+    <!-- 256 -->
     <ScalarVariable
       name="compliance_cylinder[4,3]"
-      valueReference="242"
+      valueReference="250"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per f_z">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 249 -->
+    <!-- 257 -->
     <ScalarVariable
       name="compliance_cylinder[4,4]"
-      valueReference="248"
+      valueReference="256"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per m_x">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 250 -->
+    <!-- 258 -->
     <ScalarVariable
       name="compliance_cylinder[4,5]"
-      valueReference="254"
+      valueReference="262"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per m_y">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 251 -->
+    <!-- 259 -->
     <ScalarVariable
       name="compliance_cylinder[4,6]"
-      valueReference="260"
+      valueReference="268"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per m_z">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 252 -->
+    <!-- 260 -->
     <ScalarVariable
       name="compliance_cylinder[5,1]"
-      valueReference="231"
+      valueReference="239"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per f_x">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 253 -->
+    <!-- 261 -->
     <ScalarVariable
       name="compliance_cylinder[5,2]"
-      valueReference="237"
+      valueReference="245"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per f_y">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 254 -->
+    <!-- 262 -->
     <ScalarVariable
       name="compliance_cylinder[5,3]"
-      valueReference="243"
+      valueReference="251"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per f_z">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 255 -->
+    <!-- 263 -->
     <ScalarVariable
       name="compliance_cylinder[5,4]"
-      valueReference="249"
+      valueReference="257"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per m_x">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 256 -->
+    <!-- 264 -->
     <ScalarVariable
       name="compliance_cylinder[5,5]"
-      valueReference="255"
+      valueReference="263"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per m_y">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 257 -->
+    <!-- 265 -->
     <ScalarVariable
       name="compliance_cylinder[5,6]"
-      valueReference="261"
+      valueReference="269"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per m_z">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 258 -->
+    <!-- 266 -->
     <ScalarVariable
       name="compliance_cylinder[6,1]"
-      valueReference="232"
+      valueReference="240"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per f_x">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 259 -->
+    <!-- 267 -->
     <ScalarVariable
       name="compliance_cylinder[6,2]"
-      valueReference="238"
+      valueReference="246"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per f_y">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 260 -->
+    <!-- 268 -->
     <ScalarVariable
       name="compliance_cylinder[6,3]"
-      valueReference="244"
+      valueReference="252"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per f_z">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 261 -->
+    <!-- 269 -->
     <ScalarVariable
       name="compliance_cylinder[6,4]"
-      valueReference="250"
+      valueReference="258"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per m_x">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 262 -->
+    <!-- 270 -->
     <ScalarVariable
       name="compliance_cylinder[6,5]"
-      valueReference="256"
+      valueReference="264"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per m_y">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 263 -->
+    <!-- 271 -->
     <ScalarVariable
       name="compliance_cylinder[6,6]"
-      valueReference="262"
+      valueReference="270"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per m_z">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 264 -->
+    <!-- 272 -->
     <ScalarVariable
       name="status"
-      valueReference="263"
+      valueReference="271"
       causality="output"
       variability="discrete"
-      description="status bits of the last controller step(s), or-ed over one fmi2DoStep: 1 NONFINITE_INPUT, 2 CLOSURE_NOT_CONVERGED, 4 SINGULAR_JF, 8 SINGULAR_A, 16 NONFINITE_RESULT, 32 INVALID_PARAMS, 64 VELOCITY_LIMIT, 128 JOINT_LIMIT, 1024 IMPLAUSIBLE_RESULT, 2048 NOT_INITIALISED">
+      description="status bits of the last controller step(s), or-ed over one fmi2DoStep: 1 NONFINITE_INPUT, 2 CLOSURE_NOT_CONVERGED, 4 SINGULAR_JF, 8 SINGULAR_A, 16 NONFINITE_RESULT, 32 INVALID_PARAMS, 64 VELOCITY_LIMIT, 128 JOINT_LIMIT, 256 SATURATED, 512 TASK_SCALED, 1024 IMPLAUSIBLE_RESULT, 2048 NOT_INITIALISED">
       <Integer/>
     </ScalarVariable>
   </ModelVariables>
@@ -2627,7 +2699,15 @@
       <Unknown index="191" dependencies=""/>
       <Unknown index="192" dependencies=""/>
       <Unknown index="193" dependencies=""/>
-      <Unknown index="264" dependencies=""/>
+      <Unknown index="194" dependencies=""/>
+      <Unknown index="195" dependencies=""/>
+      <Unknown index="196" dependencies=""/>
+      <Unknown index="197" dependencies=""/>
+      <Unknown index="198" dependencies=""/>
+      <Unknown index="199" dependencies=""/>
+      <Unknown index="200" dependencies=""/>
+      <Unknown index="201" dependencies=""/>
+      <Unknown index="272" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="39"/>
@@ -2785,7 +2865,15 @@
       <Unknown index="191"/>
       <Unknown index="192"/>
       <Unknown index="193"/>
-      <Unknown index="264"/>
+      <Unknown index="194"/>
+      <Unknown index="195"/>
+      <Unknown index="196"/>
+      <Unknown index="197"/>
+      <Unknown index="198"/>
+      <Unknown index="199"/>
+      <Unknown index="200"/>
+      <Unknown index="201"/>
+      <Unknown index="272"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -65,7 +65,7 @@ def test_rows_in_file_order_and_no_loop(tmp_path: Path) -> None:
 
 
 def test_step_matches_reference(tmp_path: Path) -> None:
-    model = itasc_spec.load(_posture_spec(tmp_path))
+    model = itasc_spec.load(_posture_spec(tmp_path), limits=False)  # eq. 8 itself
     problem = ref_problem(model)
     assert len(problem.tasks) == 2 and [o.task for o in problem.outputs][3:5] == [None, None]
     rng = np.random.default_rng(31)

@@ -136,7 +136,7 @@ def test_every_link_matches_pinocchio(tmp_path: Path, urdf: str, tip: str, q: li
 def test_step_with_link_tasks_matches_reference(
     tmp_path: Path, urdf: str, tip: str, q: list[float], links: list[str]
 ) -> None:
-    model = itasc_spec.load(_spec(tmp_path, urdf, tip, q, links))
+    model = itasc_spec.load(_spec(tmp_path, urdf, tip, q, links), limits=False)  # eq. 8 itself
     assert [t.o2 for t in model.spec.tasks] == ["tool", *links]
     problem = ref_problem(model)
     rng = np.random.default_rng(2027)

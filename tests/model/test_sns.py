@@ -37,8 +37,9 @@ def test_inactive_bounds_give_todays_solution_bit_for_bit(spec_path) -> None:  #
     """The step's own A and ẏ_d° (one Function with SNS on them), at the reference states:
     with bounds that q̇⁰ is inside of (huge, the URDF's velocity limits where q̇⁰ is within them,
     and boxes that q̇⁰ touches exactly), q̇ is today's q̇_d in every bit, s = 1, no joint
-    saturated."""
-    model = itasc_spec.load(spec_path)
+    saturated (today's: the step with ``solver.limits: off``; the wired step in
+    test_limits_wired.py)."""
+    model = itasc_spec.load(spec_path, limits=False)
     problem = ref_problem(model)
     syms, expr = model._symbols, model._expressions
     lb, ub = ca.SX.sym("lb", model.n), ca.SX.sym("ub", model.n)

@@ -14,7 +14,8 @@ OUTPUTS = ("qdot_d", "q_cmd_next", "chi_f", "closure_residual", "y", "ydot_d", "
 
 @pytest.mark.parametrize("spec_path", [CYLINDER_SPEC, TWO_TASK_SPEC], ids=["cylinder", "two_task"])
 def test_step_matches_reference(spec_path) -> None:  # type: ignore[no-untyped-def]
-    model = itasc_spec.load(spec_path)
+    # eq. 8 itself: the joint limit handling is checked in test_limits_wired.py
+    model = itasc_spec.load(spec_path, limits=False)
     problem = ref_problem(model)
     rng = np.random.default_rng(2026)
     iters = model.spec.solver.closure_iterations

@@ -25,7 +25,9 @@ from itasc_spec.errors import GeneratorError
 from itasc_spec.manifest import Manifest
 from itasc_spec.model.signals import Role, Signal
 from itasc_spec.model.status import (
+    FLAGS,
     GUARDED,
+    HELD_AT_STATE,
     HOLDS,
     JOINT_BOUNDS,
     MEANINGS,
@@ -119,6 +121,17 @@ class Bound:
 
 
 @dataclass(frozen=True)
+class FlagCheck:
+    """A flag of ``NAME_step`` on a taken step: ``out->FIELD`` (per joint or scalar) is not
+    ``idle``: the limit handling acted."""
+
+    field: str
+    scalar: bool
+    idle: str  # C literal
+    bit: str
+
+
+@dataclass(frozen=True)
 class CApi:
     prefix: str  # spec name, prefix of every C symbol
     upper: str  # prefix of every macro
@@ -151,6 +164,8 @@ class CApi:
     finite: tuple[tuple[str, str], ...]  # (field, size) of every guarded output, in order
     result_bounds: tuple[Bound, ...]  # checked on every computed step: they hold it
     bounds: tuple[Bound, ...]  # checked on a taken step: warnings
+    flags: tuple[FlagCheck, ...]  # checked on a taken step: what the limit handling did
+    limits_text: str  # whether the step keeps qdot_d within the limits (solver.limits)
     real: str = "double"  # the C type of every number (NAME_num): double or float
 
     @property
@@ -366,7 +381,7 @@ def describe(f: ca.Function, data: Manifest, kernel: Kernel, config: CConfig) ->
     held = []
     for g in GUARDED:
         f_out, s = by_signal[g], data.signal(g)
-        value = f"c->{s.state}[i]" if s.state else zero
+        value = f"c->{s.state}[i]" if g in HELD_AT_STATE and s.state else zero
         held.append((f_out.size_expr, Held(f_out.name, value)))
     return CApi(
         prefix=prefix,
@@ -404,6 +419,21 @@ def describe(f: ca.Function, data: Manifest, kernel: Kernel, config: CConfig) ->
         ),
         bounds=tuple(
             Bound(by_signal[b.signal].name, b.limit, b.bit.name or "") for b in JOINT_BOUNDS
+        ),
+        flags=tuple(
+            FlagCheck(
+                by_signal[f.signal].name,
+                by_signal[f.signal].scalar,
+                c_literal(f.idle, real),
+                f.bit.name or "",
+            )
+            for f in FLAGS
+        ),
+        limits_text=(
+            "The step keeps qdot_d within the joint limits\n * (solver.limits: on): the "
+            "saturation output and the SATURATED and TASK_SCALED bits say\n * when that acted."
+            if data.limits
+            else "qdot_d itself is not limited (solver.limits: off)."
         ),
     )
 

@@ -155,11 +155,22 @@ def generate_kernel(
     )
 
 
+FLT_MAX = "3.40282347e+38"  # the largest finite float
+
+
+def _float_literal(match: re.Match[str]) -> str:
+    """A literal as a float literal; one beyond the float range (the model's DBL_MAX: "no
+    bound", or the finiteness test |x| <= DBL_MAX) becomes the largest finite float, its role
+    in single precision."""
+    text = match.group(1)
+    return (FLT_MAX if float(text) > 3.4028234663852886e38 else text) + "f"
+
+
 def to_float(body: str) -> str:
     """A CasADi kernel body in double (``double`` locals, literals, math functions) → in float:
     ``float`` locals, float literals (``2.5e-01f``) and the float functions (``sinf``)."""
     body = re.sub(r"\bdouble\b", "float", body)
-    body = _LITERAL.sub(r"\1f", body)
+    body = _LITERAL.sub(_float_literal, body)
     return _CALL.sub(r"\1f(", body)
 
 

@@ -73,7 +73,8 @@ class CasadiController(ControllerBase):
             self._buf.set_res(i, memoryview(self._out[s.name]))  # type: ignore[call-arg, arg-type]
         self._bits = np.zeros(4)
         self._buf.set_res(len(data.outputs), memoryview(self._bits))  # type: ignore[call-arg, arg-type]
-        # state input ← the output it is carried from (q_cmd ← q_cmd_next, chi_f_guess ← chi_f)
+        # state input ← the output it is carried from (q_cmd ← q_cmd_next, chi_f_guess ← chi_f,
+        # qdot_d_prev ← qdot_d)
         self._carry = [(self._in[state_input(s)], self._out[state_output(s)]) for s in STATES]
         self._state = {state_input(s): self._in[state_input(s)] for s in STATES}
         self._params = {s.name: s for s in data.parameters}
@@ -109,8 +110,10 @@ class CasadiController(ControllerBase):
         return CasadiController(step, manifest(model), params, startup=startup)
 
     def set_state(self, q_cmd: np.ndarray, chi_f: np.ndarray) -> None:
+        """q_cmd and χ_f; the command starts from rest (qdot_d_prev = 0), as NAME_set_state."""
         self._in["q_cmd"][:] = q_cmd
         self._in["chi_f_guess"][:] = chi_f
+        self._in["qdot_d_prev"][:] = 0.0
 
     @property
     def parameters(self) -> dict[str, np.ndarray]:
@@ -142,9 +145,10 @@ class CasadiController(ControllerBase):
             if status & HOLDS:
                 self.rules.hold(self._out_all, self._state)
             else:
-                for state, value in self._carry:
-                    np.copyto(state, value)
                 status |= int(warned)
+        # the state ← the (held) outputs: a held step keeps q_cmd and χ_f, its velocity is 0
+        for state, value in self._carry:
+            np.copyto(state, value)
         self._status = status
         return status
 

@@ -207,6 +207,12 @@ def test_float_step_within_the_documented_bound(
         for name, value in want.items():
             if name == "closure_residual":
                 err = float(np.abs(got[name]).max())
+            elif name == "saturation":  # a joint whose velocity is at its bound within float
+                # rounding may be marked saturated in one and not in the other: how far apart
+                # the velocities of the joints marked differently are
+                flip = got[name].ravel() != value.ravel()
+                dq = np.abs(got["qdot_d"].ravel() - want["qdot_d"].ravel())
+                err = float(dq[flip].max(initial=0.0) / np.abs(want["qdot_d"]).max())
             else:
                 err = float(np.abs(got[name] - value).max() / np.abs(value).max())
             worst[name] = max(worst.get(name, 0.0), err)
@@ -235,8 +241,10 @@ def test_float_controller_status_and_state(builds: dict[tuple[str, str], Built])
     assert Status(int(out["status"])) == Status.NONFINITE_INPUT
     np.testing.assert_array_equal(out["q_cmd_next"], held)
     out = c.step(q0, y_d=y0 + 1.0)  # a jump of the set-point: beyond the velocity limits
-    status = Status(int(out["status"]))
-    assert Status.VELOCITY_LIMIT in status and not status & HOLDS
+    status = Status(int(out["status"]))  # slowed down to them (the limit handling, in float)
+    assert status == Status.SATURATED | Status.TASK_SCALED, status
+    vel = np.array([j.velocity for j in model.spec.robot.joints], dtype=np.float32)
+    assert np.all(np.abs(out["qdot_d"]) <= vel) and 0 < out["task_scale"] < 1
     c.set_params({"w": np.full(model.m, 0.5)})
     np.testing.assert_array_equal(c.params["w"], np.full(model.m, 0.5))
     with pytest.raises(ValueError, match="refused"):

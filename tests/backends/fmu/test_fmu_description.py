@@ -46,7 +46,7 @@ def test_model_description_validates_and_names_every_element(cyl: Built) -> None
     n, m = model.n, model.m
     inputs = {"q": n, "tau_ext": n, "y_d": m, "y_d_dot": m, "tau_y_d": m, "tau_y_d_dot": m}
     outputs = {"q_cmd": n, "qdot_d": n, "y": m, "ydot_d": m, "tau_y": m, "chi_f": 6}
-    outputs |= {"closure_residual": 1, "jf_ratio": 1}
+    outputs |= {"closure_residual": 1, "jf_ratio": 1, "saturation": n}  # saturation: unit 1
     for names, causality in ((inputs, "input"), (outputs, "output")):
         for base, size in names.items():
             for i in range(1, size + 1):
@@ -60,6 +60,8 @@ def test_model_description_validates_and_names_every_element(cyl: Built) -> None
                 v = by_name.pop(f"{base}[{i},{j}]")
                 assert v.causality == "output" and v.unit is not None
     assert by_name.pop("a_ratio").causality == "output"
+    scale = by_name.pop("task_scale")  # the joint limit handling's s (issue 11)
+    assert scale.causality == "output" and scale.unit is not None and scale.description
     status = by_name.pop("status")
     assert status.type == "Integer" and status.causality == "output"
     # the rest are the parameters, at the spec's values, tunable except the period

@@ -120,18 +120,24 @@ def _same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
         np.testing.assert_array_equal(a[name], b[name])
 
 
-def test_an_absurd_torque_sample_is_held_by_the_fmu(cyl: Built) -> None:
+def test_an_absurd_torque_sample_is_slowed_to_the_limits_by_the_fmu(cyl: Built) -> None:
+    """An absurd torque sample asks for an absurd velocity: the limit handling keeps the step
+    within the joints' velocity limits (SATURATED, TASK_SCALED; with solver.limits: off it is
+    held as IMPLAUSIBLE_RESULT, tests/backends/test_status_parity.py), and the next regular
+    steps are a twin's again once the command's velocity has come back (no acceleration limit
+    in the spec: at once)."""
     x = inputs_at(cyl.model)
+    limits = np.array([j.velocity for j in cyl.model.spec.robot.joints])
     with FmuController(cyl.fmu) as f, FmuController(cyl.fmu) as twin:
         _same(f.step(**x), twin.step(**x))
         before = f.outputs_now()["q_cmd_next"]
         bad = dict(x, tau_ext=np.where(np.arange(cyl.model.n) == 6, 1e300, 0.0))
         out = f.step(**bad)
-        assert int(out["status"]) & 1024, out["status"]  # IMPLAUSIBLE_RESULT: held
-        np.testing.assert_array_equal(out["q_cmd_next"], before)
-        assert any("held" in m.message and "IMPLAUSIBLE_RESULT" in m.message for m in f.messages)
-        for _ in range(10):
-            _same(f.step(**x), twin.step(**x))
+        status = int(out["status"])
+        assert status & (256 | 512) == 256 | 512 and not status & 1024, status
+        assert np.all(np.abs(out["qdot_d"]) <= limits) and 0 <= out["task_scale"][0] < 1
+        step = np.abs(out["q_cmd_next"] - before)
+        assert np.all(step <= limits * cyl.model.spec.control.period * (1 + 1e-12))
 
 
 @pytest.mark.parametrize(
