@@ -31,7 +31,8 @@ def one_step(states: int) -> tuple[dict[str, list[float]], list[float]]:
     """Per output the errors at every state of both specs; the float closure residuals."""
     import itasc_spec
     from itasc_spec.backends.c import CConfig, emit_and_build, load
-    from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_problem
+    from reference.problem import ref_problem
+    from sampling.states import CYLINDER_SPEC, TWO_TASK_SPEC, random_state
 
     errors: dict[str, list[float]] = {}
     residuals: list[float] = []
@@ -50,7 +51,12 @@ def one_step(states: int) -> tuple[dict[str, list[float]], list[float]]:
                 want, got = libs["double"](**inputs), libs["float"](**inputs)
                 residuals.append(float(got["closure_residual"].max()))
                 for name, value in want.items():
-                    if name != "closure_residual":
+                    if name == "saturation":  # the joints marked differently: their velocities
+                        flip = got[name] != value
+                        dq = np.abs(got["qdot_d"] - want["qdot_d"])
+                        err = dq[flip].max(initial=0.0) / np.abs(want["qdot_d"]).max()
+                        errors.setdefault(name, []).append(float(err))
+                    elif name != "closure_residual":
                         err = np.abs(got[name] - value).max() / np.abs(value).max()
                         errors.setdefault(name, []).append(float(err))
     return errors, residuals
@@ -61,7 +67,7 @@ def closed_loop() -> dict[str, dict[str, float]]:
     import itasc_spec
     from benchmarks import embedded_support as es
     from itasc_spec.backends.c import CConfig, emit_and_build, load
-    from tests.conftest import CYLINDER_SPEC
+    from sampling.states import CYLINDER_SPEC
 
     model = itasc_spec.load(CYLINDER_SPEC)
     q0 = np.array(model.spec.robot.nominal_q)
@@ -103,11 +109,14 @@ def report(states: int) -> str:
     errors, residuals = one_step(states)
     loops = closed_loop()
     lines = [f"one step, {states} random states per spec (2 specs): float vs double", ""]
-    lines.append("| output | median | worst | bound |")
-    lines.append("|---|---|---|---|")
+    lines.append("| output | median | worst | bound | states beyond it |")
+    lines.append("|---|---|---|---|---|")
     for name, errs in errors.items():
         bound = FLOAT_BOUNDS["one_step"][name]
-        lines.append(f"| `{name}` | {np.median(errs):.2g} | {max(errs):.2g} | {bound:.0e} |")
+        beyond = int(np.sum(np.array(errs) > bound))
+        lines.append(
+            f"| `{name}` | {np.median(errs):.2g} | {max(errs):.2g} | {bound:.0e} | {beyond} |"
+        )
     bound = FLOAT_BOUNDS["one_step"]["closure_residual"]
     lines.append(
         f"| `closure_residual` [m, rad] | {np.median(residuals):.2g} | {max(residuals):.2g} "

@@ -37,8 +37,9 @@ import itasc_spec  # noqa: E402
 from itasc_spec.model.limits import joint_limits, joint_velocity_bounds  # noqa: E402
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity  # noqa: E402
 from reference import limits_qp as ref  # noqa: E402
-from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, ref_problem  # noqa: E402
-from tests.model.sns_cases import Case, Problems  # noqa: E402
+from reference.problem import ref_problem  # noqa: E402
+from sampling.limit_cases import Case, Problems  # noqa: E402
+from sampling.states import CYLINDER_SPEC, TWO_TASK_SPEC  # noqa: E402
 
 DBL_MAX = 1.7976931348623157e308
 SPECS = {"cylinder_lwr": CYLINDER_SPEC, "two_task_lwr": TWO_TASK_SPEC}
@@ -235,7 +236,14 @@ def soak(spec_path: Path, problems: int, seed: int, per_state: int = 20) -> dict
         ]
         q, s, _ = (np.asarray(v) for v in p.sns.map(len(cases))(*args))
         stats["violations"] += int(np.sum(np.any((q < args[5]) | (q > args[6]), axis=0)))
-        stats["non_finite"] += int(np.sum(~np.all(np.isfinite(q), axis=0)))
+        # a q̇⁰ that is not finite is passed on (the step holds it: NONFINITE_RESULT)
+        with np.errstate(all="ignore"):
+            today = np.stack([c.eq8() for c in cases], axis=1)
+        passed = ~np.all(np.isfinite(q), axis=0)
+        bad_today = ~np.all(np.isfinite(today), axis=0) | (np.abs(today).max(0) > 1e300)
+        stats["non_finite"] += int(np.sum(passed & ~bad_today))
+        stats["passed_on"] = stats.get("passed_on", 0) + int(np.sum(passed))
+        q = np.where(passed, 0.0, q)
         stats["stopped"] += int(np.sum(s == 0))
         for k, c in enumerate(cases):
             if k % 10 in (0, 1, 2) or not 0 < s[0, k] < 1:

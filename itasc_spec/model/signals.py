@@ -4,9 +4,9 @@ A :class:`Kind` says what a signal is, whatever the spec: its :class:`Role` (mea
 set-point, carried state, run-time parameter, output, diagnostic), its axes (``joint``,
 ``output``, ``feature``, ``task`` — the loop tasks, those with a VKC — or a fixed size), its
 unit and description, the controller state it carries (``q_cmd_next`` → ``q_cmd``, ``chi_f`` →
-the warm start ``chi_f_guess``, ``qdot_d`` → ``qdot_d_prev``), the range of values it may take, and how each element is
-labelled and measured. :data:`KINDS` lists
-them in the step Function's order. For one spec, :func:`signals` gives each a :class:`Signal`:
+the warm start ``chi_f_guess``, ``qdot_d`` → ``qdot_d_prev``), the range of values it may take,
+and how each element is labelled and measured. :data:`KINDS` lists them in the step Function's
+order. For one spec, :func:`signals` gives each a :class:`Signal`:
 its shape, and the label and :class:`~itasc_spec.model.units.Unit` of every element
 (column-major). The manifest carries these to every backend.
 

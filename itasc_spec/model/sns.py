@@ -15,6 +15,7 @@ velocity it achieves and r = n − m the degree of redundancy:
   then the least W_q-norm t, are found exactly over the polygon of (s, t) the bounds allow
   (``_plane``): for r = 1 (a 7-joint arm, a 6-D task) this is the optimum of "maximise s, then
   minimise ‖q̇‖_{W_q}", not an approximation of it;
+* a q̇⁰ that is not finite is the result as it is (the step's status holds it: NONFINITE_RESULT);
 * the result is the candidate with the largest s (the last stage's on a tie); a candidate is
   clipped into the box and used only if it reproduces ``s ẏ*`` to 1e-10, so no candidate can
   leave the box or distort the task; if none fits (no s ≥ 0: only with acceleration bounds that
@@ -316,13 +317,16 @@ def sns_joint_velocity(
         best_s = ca.if_else(better, s_k, best_s)
         best_q = [ca.if_else(better, q_k[i], best_q[i]) for i in range(n)]
 
+    # q̇⁰ itself where it is inside the box, and where it is not finite (eq. 8 at a singularity
+    # or an overflow): the step is then held as today's is (NONFINITE_RESULT), not hidden
+    keep0 = ca.logic_or(feasible0, ca.logic_not(_norm1(q0) <= DBL_MAX))
     q, sat = [], []
     for i in range(n):
         qi = ca.if_else(ca.fabs(best_q[i]) <= DBL_MAX, best_q[i], 0)
         qi = ca.fmin(ca.fmax(qi, lb[i]), ub[i])
-        q.append(select(feasible0, qdot0[i], qi))
+        q.append(select(keep0, qdot0[i], qi))
         near = tol.at_bound * ca.fmin(ub[i] - lb[i], 1e6)
         side = ca.if_else(qi >= ub[i] - near, 1, -(qi <= lb[i] + near))
-        sat.append(ca.if_else(feasible0, 0, side))
-    scale = ca.if_else(feasible0, 1, ca.fmax(best_s, 0))
+        sat.append(ca.if_else(keep0, 0, side))
+    scale = ca.if_else(keep0, 1, ca.fmax(best_s, 0))
     return SnsResult(qdot=ca.vertcat(*q), scale=scale, saturation=ca.vertcat(*sat))

@@ -278,6 +278,7 @@ class StepRules:
         for g in GUARDED:
             finite = ca.logic_or(finite, part(g, Status.NONFINITE_RESULT, -big, big, True))
         check = check + int(Status.NONFINITE_RESULT) * finite
+
         def flag(f: Flag) -> ca.SX:
             sl = self.slices[f.signal]
             v = out[sl.start : sl.stop]

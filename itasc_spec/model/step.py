@@ -236,7 +236,8 @@ class Model:
         ``qdot_d``, ``q_cmd_next`` (n), ``chi_f`` (6T), ``closure_residual`` (T), ``y``,
         ``ydot_d``, ``tau_y`` (m), ``C_y`` (m×m), ``J_vkc`` (6T×6), ``A`` (m×n), ``jf_ratio``
         (T) and ``a_ratio`` (1), the status checks' ratios, ``task_scale`` (1) and
-        ``saturation`` (n), what the joint limit handling did; units in ``model.outputs``. A wrong name or shape is a KeyError or ValueError naming it."""
+        ``saturation`` (n), what the joint limit handling did; units in ``model.outputs``. A
+        wrong name or shape is a KeyError or ValueError naming it."""
         return numeric.call(
             self._step, self.inputs, self.outputs, inputs, self.default_parameters()
         )

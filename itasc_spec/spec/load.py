@@ -8,8 +8,8 @@ together, in file order; the parts are read by :mod:`~itasc_spec.spec.robot`,
 from __future__ import annotations
 
 import hashlib
-from dataclasses import replace
 from collections.abc import Mapping as AbcMapping
+from dataclasses import replace
 from pathlib import Path
 
 from itasc_spec.errors import Location, SpecError

@@ -18,6 +18,7 @@ from itasc_spec.spec.collect import Errors
 from itasc_spec.spec.reader import (
     Mapping,
     as_broadcast,
+    as_float,
     as_pose,
     as_str,
     as_vector,

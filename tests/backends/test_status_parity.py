@@ -5,12 +5,12 @@ emitted and opened through the backend contract (``backend(name).emit`` / ``.ope
 the same sequence: a closed loop in which a perfect robot follows the C controller's command,
 with regular steps, set-point jumps beyond the joints' velocity limits (slowed down by the limit
 handling: SATURATED, TASK_SCALED; with ``solver.limits: off`` VELOCITY_LIMIT, or held as
-implausible), NaN/Inf in every per-step input, finite inputs so large that the step overflows, joint jumps the closure
-cannot follow, weight changes to 0 and 1, parameters each backend must refuse, a start beyond a
-joint limit, and (for the cylinder variant with r = 0 at nominal_q) a singular J_f. At every
-step the three report the same status and, within rounding, the same outputs (NaN where one is
-NaN); every status kind occurs, so the test cannot pass vacuously; and a CasADi controller that
-does not hold its held steps is caught.
+implausible), NaN/Inf in every per-step input, finite inputs so large that the step overflows,
+joint jumps the closure cannot follow, weight changes to 0 and 1, parameters each backend must
+refuse, a start beyond a joint limit, and (for the cylinder variant with r = 0 at nominal_q) a
+singular J_f. At every step the three report the same status and, within rounding, the same
+outputs (NaN where one is NaN); every status kind occurs, so the test cannot pass vacuously; and
+a CasADi controller that does not hold its held steps is caught.
 """
 
 from __future__ import annotations

@@ -13,8 +13,8 @@ import pytest
 import itasc_spec
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity
 from reference import limits_qp as ref
+from sampling.limit_cases import Case, Problems
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_problem
-from tests.model.sns_cases import Case, Problems
 
 SPECS = [CYLINDER_SPEC, TWO_TASK_SPEC]
 IDS = ["cylinder", "two_task"]
@@ -207,11 +207,20 @@ def test_seeded_property_loop(spec_path) -> None:  # type: ignore[no-untyped-def
     ]
     q, s, _ = (np.asarray(v) for v in p.sns.map(batch)(*args))
     lb, ub = args[5], args[6]
-    assert np.all(np.isfinite(q))
-    assert np.all(q >= lb) and np.all(q <= ub)
+    # a q̇⁰ that is not finite (NaN/Inf in A or ẏ, an overflow) is passed on as it is, for the
+    # step's status to hold (NONFINITE_RESULT); every other result is finite and in the box
+    with np.errstate(all="ignore"):
+        today = np.stack([c.eq8() for c in cases], axis=1)
+    passed_on = ~np.all(np.isfinite(q), axis=0)
+    not_finite = ~np.all(np.isfinite(today), axis=0) | (np.abs(today).max(0) > 1e300)
+    assert np.all(not_finite[passed_on]) and np.all(s[0, passed_on] == 1.0)
+    assert passed_on.sum() >= batch // 10  # the NaN/Inf kinds
+    kept = np.flatnonzero(~passed_on)
+    assert np.all(q[:, kept] >= lb[:, kept]) and np.all(q[:, kept] <= ub[:, kept])
     assert np.all((s >= 0) & (s <= 1))
     scaled = 0
-    for k, case in enumerate(cases):
+    for k in kept:
+        case = cases[k]
         if k % 10 in (0, 1, 2) or not 0 < s[0, k] < 1:
             continue
         scaled += 1

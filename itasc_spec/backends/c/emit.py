@@ -162,7 +162,9 @@ class CBackend(Backend):
     def write(
         self, model: Model, data: Manifest, folder: Path, config: Any, build_it: bool
     ) -> Written:
-        sources = render(model.step_function(config.real), data, config, startup=model.startup_function())
+        sources = render(
+            model.step_function(config.real), data, config, startup=model.startup_function()
+        )
         for fname, text in sources.files.items():
             (folder / fname).write_text(text, encoding="utf-8", newline="\n")
         result = build(folder, data.name, config, sources.kernel.parts) if build_it else None

@@ -51,6 +51,15 @@ def built(request: pytest.FixtureRequest, built_all: dict[str, Built]) -> Built:
     return built_all[request.param]
 
 
+@pytest.fixture(scope="session")
+def built_off(tmp_path_factory: pytest.TempPathFactory) -> Built:
+    """The cylinder spec with solver.limits: off: today's controller (q̇_d of eq. 8, warned
+    about or held beyond the limits, not kept within them)."""
+    root = tmp_path_factory.mktemp("c_backend_off")
+    model = itasc_spec.load(CYLINDER_SPEC, limits=False)
+    return _build(model, root / "cylinder_off", "cylinder_off")
+
+
 @functools.cache
 def states(key: str) -> list[dict[str, np.ndarray]]:
     model = itasc_spec.load(SPECS[key])

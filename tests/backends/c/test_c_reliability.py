@@ -35,6 +35,16 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Model, CLibrary]:
     return model, load(folder)
 
 
+@pytest.fixture(scope="module")
+def built_off(tmp_path_factory: pytest.TempPathFactory) -> tuple[Model, CLibrary]:
+    """With solver.limits: off: q̇_d is eq. 8's, so an absurd sample gives an absurd q̇_d (with
+    limits on it is slowed down to the limits: test_an_absurd_torque_sample_is_slowed_down)."""
+    model = itasc_spec.load(CYLINDER_SPEC, limits=False)
+    folder = tmp_path_factory.mktemp("c_rel_off") / "c"
+    emit_and_build(model, folder)
+    return model, load(folder)
+
+
 def started(lib: CLibrary) -> tuple[object, np.ndarray, np.ndarray]:
     """A controller with the loop closed at nominal_q, and (q0, y there)."""
     c = lib.controller()
@@ -57,11 +67,29 @@ def implausible_bound(lib: CLibrary) -> np.ndarray:
 # --- item 1: one absurd but finite sample --------------------------------------------------------
 
 
-def test_an_absurd_torque_sample_is_held_and_the_next_good_one_continues(built) -> None:  # type: ignore[no-untyped-def]
+def test_an_absurd_torque_sample_is_slowed_down_to_the_limits(built) -> None:  # type: ignore[no-untyped-def]
+    """With limits on (the default) the same sample is taken within the velocity limits: the
+    command moves by at most period × the limit, and SATURATED | TASK_SCALED say so."""
+    model, lib = built
+    c, q0, y = started(lib)
+    bad = np.zeros(7)
+    bad[6] = 1e300
+    before = c.q_cmd
+    out = c.step(q0, bad, y)
+    status = Status(int(out["status"]))
+    assert status & (Status.SATURATED | Status.TASK_SCALED) == Status.SATURATED | Status.TASK_SCALED
+    assert not status & (HOLDS | Status.VELOCITY_LIMIT)
+    limits = np.array([j.velocity for j in model.spec.robot.joints])
+    assert np.all(np.abs(out["qdot_d"]) <= limits)
+    period = model.spec.control.period
+    assert np.all(np.abs(c.q_cmd - before) <= limits * period * (1 + 1e-12))
+
+
+def test_an_absurd_torque_sample_is_held_and_the_next_good_one_continues(built_off) -> None:  # type: ignore[no-untyped-def]
     """tau_ext[6] = 1e300 gave qdot_d ~ 4e282 and q_cmd = 4.2e279, taken (finite, only the
     VELOCITY_LIMIT|JOINT_LIMIT warnings) and kept for good: q_cmd integrates period * qdot_d
     and no later step depends on q_cmd - q, so nothing ever pulled it back."""
-    _, lib = built
+    _, lib = built_off
     c, q0, y = started(lib)
     twin, _, _ = started(lib)
     bad = np.zeros(7)
@@ -87,10 +115,10 @@ def test_an_absurd_torque_sample_is_held_and_the_next_good_one_continues(built) 
         assert int(a["status"]) & ~int(Status.SINGULAR_A) == 0
 
 
-def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit(built) -> None:  # type: ignore[no-untyped-def]
+def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit(built_off) -> None:  # type: ignore[no-untyped-def]
     """Over torque samples from 1 to 1e300 N.m: the bit is set exactly when the kernel's
     |qdot_d| (the stateless call) passes the bound on some joint, and then the step is held."""
-    model, lib = built
+    model, lib = built_off
     bound = implausible_bound(lib)
     assert np.all(np.isfinite(bound)) and np.all(bound > 10.0)
     problem = ref_problem(model)

@@ -27,8 +27,10 @@ def _qdot_max(lib: CLibrary) -> np.ndarray:
     return np.array([j.velocity for j in lib.manifest.joints])
 
 
-def test_velocity_limit_flags_a_taken_step(built: Built) -> None:
-    model, lib = built.model, built.lib
+def test_velocity_limit_flags_a_taken_step(built_off: Built) -> None:
+    """solver.limits: off (with limits on no step is faster than the limits: the hostile
+    drivers and test_the_limits_keep_a_set_point_jump_within_the_velocity_limits)."""
+    model, lib = built_off.model, built_off.lib
     limits = _qdot_max(lib)
     assert np.all(np.isfinite(limits)) and np.all(limits > 1.0)  # the LWR's datasheet values
     c = lib.controller()
@@ -75,7 +77,7 @@ def test_velocity_limits_from_the_spec_override_the_urdf(tmp_path: Path) -> None
     assert text.count(anchor) == 1
     spec = tmp_path / "slow.yaml"
     spec.write_text(text.replace(anchor, "  velocity_limits: 1e-4\n" + anchor), encoding="utf-8")
-    model = itasc_spec.load(spec)
+    model = itasc_spec.load(spec, limits=False)  # the warning and the hold of today's step
     assert [j.velocity for j in model.spec.robot.joints] == [1e-4] * model.n
     emit_and_build(model, tmp_path / "slow")
     lib = load(tmp_path / "slow")
@@ -86,6 +88,24 @@ def test_velocity_limits_from_the_spec_override_the_urdf(tmp_path: Path) -> None
     assert Status(int(c.step(q0, y_d=y0 + 1e-5)["status"])) == Status.VELOCITY_LIMIT
     # ten times the spec's limit is beyond what any limit allows: held
     assert Status(int(c.step(q0, y_d=y0 + 1e-3)["status"])) == Status.IMPLAUSIBLE_RESULT
+
+
+def test_the_limits_keep_a_set_point_jump_within_the_velocity_limits(built: Built) -> None:
+    """solver.limits: on (the default): the jumps of the test above are slowed down to the
+    limits, the task along the same direction (s < 1), flagged SATURATED | TASK_SCALED."""
+    model, lib = built.model, built.lib
+    limits = _qdot_max(lib)
+    q0 = np.array(model.spec.robot.nominal_q)
+    y0 = lib.controller().step(q0)["y"].ravel()
+    for jump in (1e-3, 0.1, 10.0):
+        c = lib.controller()
+        out = c.step(q0, y_d=y0 + jump)
+        status = Status(int(out["status"]))
+        scaled = Status.SATURATED | Status.TASK_SCALED
+        assert status & ~Status.SINGULAR_A in (Status.OK, scaled), status
+        assert np.all(np.abs(out["qdot_d"].ravel()) <= limits)
+        assert (status & scaled == scaled) == (float(out["task_scale"][0]) < 1.0)
+    assert status & scaled == scaled  # the last, 10 away, is scaled
 
 
 # --- status at a VKC singularity: r = 0 for the cylinder ----------------------------------------

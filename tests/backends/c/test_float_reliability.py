@@ -35,6 +35,15 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Model, CLibrary]:
     return model, lib
 
 
+@pytest.fixture(scope="module")
+def built_off(tmp_path_factory: pytest.TempPathFactory) -> tuple[Model, CLibrary]:
+    """solver.limits: off (eq. 8's q̇_d, which can be implausible)."""
+    model = itasc_spec.load(CYLINDER_SPEC, limits=False)
+    folder = tmp_path_factory.mktemp("c_float_rel_off") / "c"
+    emit_and_build(model, folder, CConfig(precision="float"))
+    return model, load(folder)
+
+
 def _refusal(lib: CLibrary, signal: str, k: int, value: float, period: float) -> int:
     """NAME_params_refusal on the defaults with the period set and then element k of
     ``signal`` set to ``value`` (the other kp 0 when the period or a kp is under test): the
@@ -159,11 +168,13 @@ def test_a_controller_never_initialised_refuses_in_float(built) -> None:  # type
     assert not lib._step(mem, ctypes.byref(inputs), ctypes.byref(out)) & HOLDS  # taken
 
 
-def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit_in_float(built) -> None:  # type: ignore[no-untyped-def]
+def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit_in_float(
+    built_off,
+) -> None:  # type: ignore[no-untyped-def]
     """NAME_QDOT_IMPLAUSIBLE holds the float values of 10 x the limits (the manifest says which);
     over torque samples from 1 to 1e30 N.m the bit is set exactly when the stateless call's
     |qdot_d| passes one, and such a step is held."""
-    model, lib = built
+    model, lib = built_off
     limits = [j["velocity"] for j in lib.manifest["joints"]]
     bound = np.array(lib.manifest["c"]["qdot_implausible"])
     want = [float(F32(100.0 if v is None else 10.0 * v)) for v in limits]

@@ -18,7 +18,7 @@ import pytest
 import itasc_spec
 from benchmarks.embedded_support import FLOAT_BOUNDS
 from itasc_spec.backends.c import CConfig, CLibrary, Status, emit_and_build, load
-from itasc_spec.backends.c.config import HOLDS, STRICT_WARNINGS
+from itasc_spec.backends.c.config import STRICT_WARNINGS
 from itasc_spec.cli import main as cli_main
 from itasc_spec.model import Model
 from tests.conftest import CYLINDER_SPEC, ROOT, TWO_TASK_SPEC, random_state, ref_problem

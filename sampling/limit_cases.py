@@ -19,7 +19,7 @@ from itasc_spec.model import Model
 from itasc_spec.model.limits import JointLimits, joint_limits, joint_velocity_bounds
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity
 from reference import numpy_controller as ref
-from tests.conftest import random_state
+from sampling.states import random_state
 
 
 @dataclass

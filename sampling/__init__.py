@@ -1,0 +1,1 @@
+"""Random states and limit-handling problems of the specs (tests and benchmarks)."""
