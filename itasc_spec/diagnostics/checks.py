@@ -17,6 +17,8 @@ task, coordinate or output responsible and point at where it was written in the 
 - :mod:`.unconstrained`: ``drift``, task-space directions that no output constrains,
   ``self-motion``, joint-space redundancy that moves no task frame, ``free-coords``;
 - :mod:`.velocity_limits`: ``no-velocity-limit``, joints the controllers never flag;
+- :mod:`.position_limits`: ``near-joint-limit``, joints at q near a position limit (the limit
+  handling then slows the task down, or lets the joint move only away from it);
 - :mod:`.plausibility`: the spec's numbers alone (a VKC singular for every χ, degrees, lengths
   beyond the reach, a compliance that looks like a stiffness, K_p·T, the period);
 - and, per output, the stiffness of eq. 27 and the damping of eq. 28 (``Report.rows``).
@@ -34,6 +36,7 @@ from itasc_spec.diagnostics.conflicts import check_a
 from itasc_spec.diagnostics.findings import Finding, Report, at, task_key
 from itasc_spec.diagnostics.jf import check_jf
 from itasc_spec.diagnostics.plausibility import check_plausibility
+from itasc_spec.diagnostics.position_limits import check_position_limits
 from itasc_spec.diagnostics.robot_rank import check_robot
 from itasc_spec.diagnostics.unconstrained import check_free
 from itasc_spec.diagnostics.velocity_limits import check_velocity_limits
@@ -78,6 +81,7 @@ def check_model(
     # findings of its task would blame the configuration
     broken = {spec.tasks[d.task].name for d in model.vkc_defects}
     broken_keys = {task_key(spec, t) for t in spec.tasks if t.name in broken}
+    findings.extend(check_position_limits(model, q))
     closed, warm_start = close_tasks(model, q, report, guess)
     findings[:] = [f for f in findings if not (f.code == "closure" and f.subjects[0] in broken)]
     for state, f in closed:
