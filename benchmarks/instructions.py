@@ -1,7 +1,7 @@
 """Instructions per controller step of a built C controller, counted by callgrind.
 
-A closed loop (the robot follows q_cmd, set-points on a 0.5 Hz sine, as ``bench``'s timing
-loop) is linked against the controller's ``libNAME.a`` and run under callgrind twice, with
+A closed loop (the robot follows q_cmd, set-points on a 0.5 Hz sine of 1 cm | 0.01 rad, as
+``bench``'s timing loop, or of another amplitude: 0.5 puts the joint limit handling to work) is linked against the controller's ``libNAME.a`` and run under callgrind twice, with
 1,000 and with 2,000 steps; only ``NAME_step`` and what it calls is counted
 (``--toggle-collect``). The difference of the two runs divided by 1,000 is the count per
 step in the steady state: start-up (``NAME_init``, the loader resolving libm's symbols) and
@@ -28,22 +28,28 @@ ROOT = Path(__file__).resolve().parents[1]
 STEPS = (1000, 2000)
 
 DRIVER = r"""
-/* callgrind driver: PFX_step in a closed loop (the robot follows q_cmd), argv[1] steps */
+/* callgrind driver: PFX_step in a closed loop (the robot follows q_cmd), argv[1] steps,
+ * set-points a sine of amplitude argv[2] (m|rad); prints the steps the joint limits acted at */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include "PFX.h"
 
 int main(int argc, char **argv) {
     long n, k;
     int i, bad = 0;
+    long limited = 0;
+    double amplitude;
     PFX_num q0[PFXU_NQ] = {Q0};
     double y0[PFXU_NY];
     PFX_controller *c;
     PFX_inputs in;
     PFX_outputs out;
-    const double omega = 2.0 * 3.14159265358979 * 0.5; /* 0.5 Hz, 1 cm | 0.01 rad */
-    if (argc != 2) return 2;
+    const double omega = 2.0 * 3.14159265358979 * 0.5; /* 0.5 Hz */
+    unsigned status;
+    if (argc != 3) return 2;
     n = atol(argv[1]);
+    amplitude = atof(argv[2]);
     c = malloc(sizeof *c);
     if (!c) return 3;
     (void)PFX_init(c, 0, q0);
@@ -53,12 +59,15 @@ int main(int argc, char **argv) {
     for (k = 0; k < n; ++k) {
         double t = 1e-3 * (double)k;
         for (i = 0; i < PFXU_NY; ++i) {
-            in.y_d[i] = (PFX_num)(y0[i] + 0.01 * sin(omega * t + i));
-            in.y_d_dot[i] = (PFX_num)(0.01 * omega * cos(omega * t + i));
+            in.y_d[i] = (PFX_num)(y0[i] + amplitude * sin(omega * t + i));
+            in.y_d_dot[i] = (PFX_num)(amplitude * omega * cos(omega * t + i));
         }
-        bad += PFX_step(c, &in, &out) & PFXU_HOLDS ? 1 : 0;
+        status = (unsigned)PFX_step(c, &in, &out);
+        bad += status & PFXU_HOLDS ? 1 : 0;
+        limited += status & (PFXU_SATURATED | PFXU_TASK_SCALED) ? 1 : 0;
         for (i = 0; i < PFXU_NQ; ++i) in.q[i] = out.q_cmd[i];
     }
+    printf("%ld\n", limited);
     free(c);
     return bad != 0;
 }
@@ -69,11 +78,13 @@ int main(int argc, char **argv) {
 class Count:
     """Instructions per step of ``NAME_step`` (inclusive) and, per function it runs, its own
     (exclusive) share; ``held`` is true if some step of the loop was held (a held step does
-    less work, so the count would not be the step's)."""
+    less work, so the count would not be the step's); ``limited`` the share of the steps at
+    which the joint limit handling acted (SATURATED or TASK_SCALED)."""
 
     per_step: float
     by_function: dict[str, float] = field(default_factory=dict)
     held: bool = False
+    limited: float = 0.0
 
 
 def missing() -> str | None:
@@ -84,8 +95,11 @@ def missing() -> str | None:
     return None
 
 
-def count(folder: Path, name: str, q0: Sequence[float], work: Path) -> Count:
-    """Instructions per step of the controller built in ``folder`` (its ``libNAME.a``)."""
+def count(
+    folder: Path, name: str, q0: Sequence[float], work: Path, amplitude: float = 0.01
+) -> Count:
+    """Instructions per step of the controller built in ``folder`` (its ``libNAME.a``), the
+    set-points a sine of ``amplitude`` (m|rad) around the start."""
     work.mkdir(parents=True, exist_ok=True)
     text = DRIVER.replace("PFXU", name.upper()).replace("PFX", name)
     text = text.replace("Q0", ", ".join(repr(float(v)) for v in q0))
@@ -97,7 +111,7 @@ def count(folder: Path, name: str, q0: Sequence[float], work: Path) -> Count:
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     totals: list[int] = []
     functions: list[dict[str, int]] = []
-    held = False
+    held, limited = False, 0.0
     for steps in STEPS:
         out = work / f"callgrind.{steps}.out"
         run = [
@@ -107,18 +121,20 @@ def count(folder: Path, name: str, q0: Sequence[float], work: Path) -> Count:
             f"--toggle-collect={name}_step",
             str(exe),
             str(steps),
+            repr(float(amplitude)),
         ]
         proc = subprocess.run(run, capture_output=True, text=True)
         if proc.returncode not in (0, 1):
             raise RuntimeError(f"callgrind failed ({proc.returncode}): {proc.stderr[-500:]}")
         held |= proc.returncode == 1
+        limited = int(proc.stdout.split()[0]) / steps
         totals.append(_summary(out))
         functions.append(_by_function(out))
     span = STEPS[1] - STEPS[0]
     names = set(functions[0]) | set(functions[1])
     by_fn = {f: (functions[1].get(f, 0) - functions[0].get(f, 0)) / span for f in sorted(names)}
     by_fn = {f: v for f, v in sorted(by_fn.items(), key=lambda kv: -kv[1]) if v >= 0.5}
-    return Count((totals[1] - totals[0]) / span, by_fn, held)
+    return Count((totals[1] - totals[0]) / span, by_fn, held, limited)
 
 
 def _summary(out: Path) -> int:

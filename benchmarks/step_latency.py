@@ -147,6 +147,9 @@ class Report:
     notes: list[str] = field(default_factory=list)
     footprint: dict[str, dict[str, Any]] = field(default_factory=dict)  # "double, host" → …
     instructions: dict[str, float] = field(default_factory=dict)  # of NAME_step: its parts
+    # the joint limit handling (issue 11): per build, instructions per NAME_step (callgrind) and
+    # the C loop's median latency, solver.limits off and on (bounds inactive, and active)
+    limits: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _time_calls(fn: Callable[[], object], calls: int, warmup: int = 20) -> np.ndarray:
@@ -192,6 +195,7 @@ def run(
     time_cli: bool = True,
     compare_one_piece: bool = True,
     footprint: bool = True,
+    compare_limits: bool = True,
 ) -> Report:
     """Build the C controller of ``spec`` and time every way of taking one step."""
     import casadi as ca
@@ -257,6 +261,9 @@ def run(
                 one_row.instructions = ins.count(one, name, q0, work / "cg1").per_step
             report.rows.append(one_row)
             report.compile["gcc_one_piece_s"] = single.seconds
+
+        if compare_limits:
+            report.limits = _limits_comparison(model, spec, modes, config, folder, work, steps)
 
         # the Python loader, the CasADi Function, the reference: one consistent state
         lib = load(folder)
@@ -363,6 +370,48 @@ def _count_instructions(model: Any, folder: Path, work: Path, notes: list[str]) 
         notes.append(f"instructions per step not counted: {why}")
         return None
     return ins.count(folder, model.spec.name, model.spec.robot.nominal_q, work)
+
+
+def _limits_comparison(
+    model: Any,
+    spec: Path,
+    modes: dict[str, str] | None,
+    config: Any,
+    folder: Path,
+    work: Path,
+    steps: int,
+) -> list[dict[str, Any]]:
+    """The step with solver.limits off and on, built alike, in one run: instructions per step
+    (callgrind, :mod:`benchmarks.instructions`) and the C loop's median latency; with limits on
+    also with set-points 0.5 m|rad away (the bounds active at most steps)."""
+    import itasc_spec
+    from benchmarks import instructions as ins
+    from itasc_spec.backends.c import emit_and_build
+
+    rows = []
+    builds = {model.spec.solver.limits: (model, folder)}
+    other = itasc_spec.load(spec, modes, limits=not model.spec.solver.limits)
+    other_folder = work / f"{model.spec.name}_limits_{'on' if other.spec.solver.limits else 'off'}"
+    emit_and_build(other, other_folder, config)
+    builds[other.spec.solver.limits] = (other, other_folder)
+    counting = ins.missing() is None
+    for limits, amplitude in ((False, 0.01), (True, 0.01), (True, 0.5)):
+        m, f = builds[limits]
+        raw, _ = _c_loop(m, f, work / f"limits_{limits}_{amplitude}", min(steps, 20_000))
+        q0 = m.spec.robot.nominal_q
+        cg = work / f"cg_{limits}_{amplitude}"
+        counted = ins.count(f, m.spec.name, q0, cg, amplitude) if counting else None
+        rows.append(
+            {
+                "limits": "on" if limits else "off",
+                "set_points": f"sine of {amplitude:g} m|rad",
+                "instructions_per_step": None if counted is None else counted.per_step,
+                "flagged_share": None if counted is None else counted.limited,
+                "median_ns": float(np.median(raw[0])),
+                "sx_instructions": m.step_function().n_instructions(),
+            }
+        )
+    return rows
 
 
 def _parts(folder: Path) -> int:
@@ -489,6 +538,8 @@ def format_report(r: Report) -> str:
             f"≤ 1.5 KiB); float Cortex-M4F text {m4f['text']:,} B "
             f"({'meets' if m4f['text'] <= 40 * 1024 else 'MISSES'} ≤ 40 KiB)"
         )
+    if r.limits:
+        lines += _limits_lines(r.limits)
     if r.footprint:
         from itasc_spec.backends.c.footprint import format_table
 
@@ -496,6 +547,42 @@ def format_report(r: Report) -> str:
         lines += format_table(r.footprint)
     lines += [f"note: {n}" for n in r.notes]
     return "\n".join(lines)
+
+
+def _limits_lines(limits: list[dict[str, Any]]) -> list[str]:
+    """The table of the step with solver.limits off and on."""
+    lines = ["", "the joint limit handling (issue 11), solver.limits off and on, one run:", ""]
+    base = limits[0]
+    head: tuple[str, ...] = (
+        *("limits", "set-points", "instr./step", "× off", "SX instr."),
+        *("median", "× off", "steps limited"),
+    )
+    table: list[tuple[str, ...]] = [head]
+    for lim in limits:
+        ins, ins0 = lim["instructions_per_step"], base["instructions_per_step"]
+        table.append(
+            (
+                lim["limits"],
+                lim["set_points"],
+                "-" if ins is None else f"{ins:,.0f}",
+                "-" if ins is None or not ins0 else f"{ins / ins0:.3f}",
+                f"{lim['sx_instructions']:,}",
+                _fmt_time(lim["median_ns"]),
+                f"{lim['median_ns'] / base['median_ns']:.2f}",
+                "-" if lim["flagged_share"] is None else f"{lim['flagged_share']:.0%}",
+            )
+        )
+    widths = [max(len(t[i]) for t in table) for i in range(len(head))]
+    for k, row in enumerate(table):
+        lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())
+        if k == 0:
+            lines.append("  ".join("-" * w for w in widths))
+    on = limits[1]["instructions_per_step"]
+    if on is not None and base["instructions_per_step"]:
+        extra = on / base["instructions_per_step"] - 1
+        verdict = "meets" if extra <= 0.60 else "MISSES"
+        lines.append(f"limit handling: +{extra:.0%} instructions per step ({verdict} ≤ +60 %)")
+    return lines
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -526,6 +613,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--opt", default="-O2", help="the library's optimisation flags (default -O2)")
     p.add_argument("--json", type=Path, help="also write the figures as JSON to this file")
     p.add_argument(
+        "--no-limits",
+        action="store_true",
+        help="skip the comparison of the step with solver.limits off and on",
+    )
+    p.add_argument(
         "--no-one-piece",
         action="store_true",
         help="skip building and timing the kernel as one function for comparison",
@@ -544,6 +636,7 @@ def run_from_args(args: argparse.Namespace, modes: dict[str, str] | None = None)
         reference_calls=getattr(args, "reference_calls", 300),
         optimize=getattr(args, "opt", "-O2").split(),
         compare_one_piece=not getattr(args, "no_one_piece", False),
+        compare_limits=not getattr(args, "no_limits", False),
     )
     print(format_report(report))
     if getattr(args, "json", None) is not None:
@@ -561,6 +654,7 @@ def run_from_args(args: argparse.Namespace, modes: dict[str, str] | None = None)
             "notes": report.notes,
             "footprint": report.footprint,
             "instructions": report.instructions,
+            "limits": report.limits,
         }
         args.json.write_text(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
     return 0

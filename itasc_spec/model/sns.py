@@ -27,6 +27,7 @@ so the CasADi Function, the C library and the FMU compute the same.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -82,11 +83,17 @@ def select(c: ca.SX, x: ca.SX, y: ca.SX) -> ca.SX:
     return ca.if_else(c, x, 0) - ca.if_else(c, 0, -y)
 
 
+def _tree(op: Callable[[ca.SX, ca.SX], ca.SX], xs: list[ca.SX]) -> ca.SX:
+    """op over xs as a balanced tree: the same value for an associative, commutative op
+    (fmin, fmax, logic_and; fmin and fmax drop NaN in any order), a shorter dependency chain
+    in the generated C than a running reduction (the step's latency)."""
+    while len(xs) > 1:
+        xs = [op(xs[i], xs[i + 1]) if i + 1 < len(xs) else xs[i] for i in range(0, len(xs), 2)]
+    return xs[0]
+
+
 def _all(flags: list[ca.SX]) -> ca.SX:
-    out = flags[0]
-    for f in flags[1:]:
-        out = ca.logic_and(out, f)
-    return out
+    return _tree(ca.logic_and, flags)
 
 
 def _norm1(xs: list[ca.SX]) -> ca.SX:
@@ -110,7 +117,8 @@ def _regular(gram: ca.SX, pivots: list[ca.SX], tol: float) -> ca.SX:
 
 def _interval(lo: ca.SX, hi: ca.SX, rate: ca.SX) -> tuple[ca.SX, ca.SX]:
     """The s with lo ≤ s·rate ≤ hi as (largest, least): (2, −1) for any s, (−1, 2) for none."""
-    to_hi, to_lo = hi / rate, lo / rate
+    inv = 1 / rate  # one division (rate = 0: not used)
+    to_hi, to_lo = hi * inv, lo * inv
     inside = ca.logic_and(lo <= 0, hi >= 0)
     moving = rate != 0
     return (
@@ -133,15 +141,17 @@ class _Scaled:
 def _scaled(a: list[ca.SX], b: list[ca.SX], lb: ca.SX, ub: ca.SX) -> _Scaled:
     """The task scaling of Flacco et al. for ``s a + b`` (held joints: a = 0, b at a bound)."""
     n = len(a)
-    s_hi, s_lo = ca.SX(1.0), ca.SX(0.0)
+    highs, lows = [ca.SX(1.0)], [ca.SX(0.0)]
     least, idx = ca.SX(2.0), ca.SX(-1.0)  # the least per-joint s below 2 (2: not limiting)
     side = []
     for i in range(n):
         hi, lo = _interval(lb[i] - b[i], ub[i] - b[i], a[i])
-        s_hi, s_lo = ca.fmin(s_hi, hi), ca.fmax(s_lo, lo)
+        highs.append(hi)
+        lows.append(lo)
         idx = idx + (hi < least) * (i - idx)
         least = ca.fmin(least, hi)
         side.append(ca.sign(a[i]) + (a[i] == 0) * (2 * (b[i] > ub[i]) - 1))
+    s_hi, s_lo = _tree(ca.fmin, highs), _tree(ca.fmax, lows)
     return _Scaled(s_hi, s_lo <= s_hi, [idx == i for i in range(n)], side, idx >= 0)
 
 
@@ -166,13 +176,11 @@ def _plane(
     d_k = d_i are left out; the caller's residual check catches what that could miss.
     """
     n = len(a)
-    s_hi, s_lo = ca.SX(1.0), ca.SX(0.0)
+    highs, lows = [ca.SX(1.0)], [ca.SX(0.0)]
     # a joint that z moves by less than this share of the most is taken as not moved by t: its
     # component is then rounding (of a structural zero: the LWR's elbow, a joint output), and
     # dividing by it would give t-intervals of noise
-    z_size = ca.fabs(z[0])
-    for i in range(1, n):
-        z_size = ca.fmax(z_size, ca.fabs(z[i]))
+    z_size = _tree(ca.fmax, [ca.fabs(z[i]) for i in range(n)])
     nz, d, c, e = [], [], [], []
     for i in range(n):
         lo, hi = lb[i] - b[i], ub[i] - b[i]
@@ -183,21 +191,19 @@ def _plane(
         c.append(ca.if_else(up, lo, hi) * inv)
         e.append(ca.if_else(up, hi, lo) * inv)
         alone_hi, alone_lo = _interval(lo, hi, a[i])
-        s_hi = ca.fmin(s_hi, ca.if_else(nz[i], 2, alone_hi))
-        s_lo = ca.fmax(s_lo, ca.if_else(nz[i], -1, alone_lo))
+        highs.append(ca.if_else(nz[i], 2, alone_hi))
+        lows.append(ca.if_else(nz[i], -1, alone_lo))
     for i in range(n):
         for k in range(i + 1, n):
             both = ca.logic_and(nz[i], nz[k])
-            dd = d[k] - d[i]
-            r1, r2 = (e[k] - c[i]) / dd, (c[k] - e[i]) / dd
-            s_hi = ca.fmin(s_hi, ca.if_else(both, ca.fmax(r1, r2), 2))
-            s_lo = ca.fmax(s_lo, ca.if_else(both, ca.fmin(r1, r2), -1))
+            per = 1 / (d[k] - d[i])  # one division per pair
+            r1, r2 = (e[k] - c[i]) * per, (c[k] - e[i]) * per
+            highs.append(ca.if_else(both, ca.fmax(r1, r2), 2))
+            lows.append(ca.if_else(both, ca.fmin(r1, r2), -1))
+    s_hi, s_lo = _tree(ca.fmin, highs), _tree(ca.fmax, lows)
     s = s_hi
-    t_lo = ca.if_else(nz[0], c[0] - s * d[0], -DBL_MAX)
-    t_hi = ca.if_else(nz[0], e[0] - s * d[0], DBL_MAX)
-    for i in range(1, n):
-        t_lo = ca.fmax(t_lo, ca.if_else(nz[i], c[i] - s * d[i], -DBL_MAX))
-        t_hi = ca.fmin(t_hi, ca.if_else(nz[i], e[i] - s * d[i], DBL_MAX))
+    t_lo = _tree(ca.fmax, [ca.if_else(nz[i], c[i] - s * d[i], -DBL_MAX) for i in range(n)])
+    t_hi = _tree(ca.fmin, [ca.if_else(nz[i], e[i] - s * d[i], DBL_MAX) for i in range(n)])
     # least ‖s a + b + t z‖_W over t: t = −zᵀW(s a + b) / zᵀW z, moved into [t_lo, t_hi]
     wz = [w[i] * z[i] for i in range(n)]
     num = sum((wz[i] * (s * a[i] + b[i]) for i in range(n)), ca.SX(0.0))

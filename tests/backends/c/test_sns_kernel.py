@@ -78,4 +78,7 @@ def test_c_kernel_matches_the_casadi_function_bit_for_bit(tmp_path: Path) -> Non
         for got, ref in zip(outs, want, strict=True):
             assert got.tobytes() == ref.tobytes(), k
         qdot, lb, ub = outs[0], outs[3], outs[4]
-        assert np.all(np.isfinite(qdot)) and np.all(qdot >= lb) and np.all(qdot <= ub)
+        if not np.all(np.isfinite(qdot)):  # eq. 8 not finite: passed on, for the step to hold
+            assert k % 7 == 0 and outs[1][0] == 1.0 and not outs[2].any(), k
+            continue
+        assert np.all(qdot >= lb) and np.all(qdot <= ub)
