@@ -13,6 +13,7 @@ robot:
   base: {xyz: [0, 0, 0], rpy: [0, 0, 0]}
   joint_stiffness: 1000          # K_q [N·m/rad], the LWR's joint impedance mode (eq. 12)
   nominal_q: [0.0, 0.42, 0.0, -1.27, 0.0, 1.45, 0.0]   # tool at about (-0.55, 0, 0.45), pointing down
+  position_margins: 0.05         # [rad] kept from the URDF's position limits (solver.limits)
 objects:
   - name: cylinder
     description: the virtual cylinder's frame, above the table (eq. 29)

@@ -8,6 +8,7 @@ robot:
   tool: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}
   joint_stiffness: [1500, 1500, 1000, 1000, 800, 500, 500]
   nominal_q: [0.0, 0.42, 0.0, -1.27, 0.0, 1.45, 0.0]
+  position_margins: 0.05  # [rad] kept from the URDF's position limits (solver.limits)
 objects:
   - name: cylinder
     pose: {xyz: [-1, 0, 0.5], rpy: [0, 0, 0]}
