@@ -90,8 +90,9 @@ def limits_lines(
         "own controller would stop); with limits on the task goes round the same circle more "
         "slowly. The distance from the circle during the move is the joint impedance's lag "
         "behind q_cmd at the joints' top speed (eq. 12 in the plant: D q̇ / K_q), not a "
-        "distorted command: the commanded task velocity keeps the direction of ẏ_d° within "
-        "1e-9 (tests/model/test_limits_wired.py, tests/backends/test_hostile_inputs.py).",
+        "distorted command: the commanded task velocity A q̇_d is s times eq. 8's A q̇⁰ "
+        "within 1e-9 (tests/model/test_limits_wired.py, tests/backends/test_hostile_inputs.py)"
+        "; with limits off the lag is larger, as the joints are commanded faster.",
         "",
         f"### Experiment {blocked.scenario.number}: {blocked.scenario.title}",
         "",
