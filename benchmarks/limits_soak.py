@@ -1,18 +1,22 @@
-"""Joint limit handling (issue 11, phase 1: model/limits.py + model/sns.py), all in one run:
+"""Joint limit handling (issue 11: model/limits.py + model/sns.py, in the step), all in one run:
 
-1. the instructions of the step Function and of the step with bounds + SNS on its A and ẏ_d°
-   (phase 1 does not wire it in; this is the cost it will add): CasADi's SX count, and the
-   generated C kernel's per call under callgrind (gcc -O2), when valgrind is installed;
+1. the instructions of the step Function with solver.limits off (today's) and on (and on with
+   acceleration limits): CasADi's SX count, and the generated C kernel's per call under
+   callgrind (gcc -O2), when valgrind is installed (``python cli.py bench`` measures the whole
+   NAME_step both ways);
 2. SNS against the LP-then-QP reference (reference/limits_qp.py) at random states and
    set-points of each spec: s_SNS / s_opt with s_opt for ẏ_d° (the issue's comparison) and for
    ẏ* = A q̇⁰ (what SNS scales; equal to ẏ_d° when λ = 0), bounds from the URDF's velocity and
    position limits, and with an acceleration limit after a history from rest;
 3. the property soak: N random problems per spec (default 100,000: the issue's count), boxes of
    every kind, set-points from 1e-6 to 1e300 and NaN/inf on some: bound violations, non-finite
-   q̇_d, and the direction error |A q̇ − s ẏ*|₁ / (s |ẏ*|₁) where 0 < s < 1.
+   q̇_d, and the direction error |A q̇ − s ẏ*|₁ / (s |ẏ*|₁) where 0 < s < 1;
+4. the wired C step in a closed loop (benchmarks/limits_wired.py), N steps per spec (default
+   100,000) with the spec's limits and with acceleration limits: every taken step within the
+   limits and the NumPy bounds, the task direction kept, holds at rest.
 
     python benchmarks/limits_soak.py                 (or: make limits-soak)
-    python benchmarks/limits_soak.py --problems 10000 --lp 200
+    python benchmarks/limits_soak.py --problems 10000 --lp 200 --steps 10000
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import itasc_spec  # noqa: E402
-from itasc_spec.model.limits import joint_limits, joint_velocity_bounds  # noqa: E402
+from benchmarks.limits_wired import wired_soak  # noqa: E402
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity  # noqa: E402
 from reference import limits_qp as ref  # noqa: E402
 from reference.problem import ref_problem  # noqa: E402
@@ -110,28 +114,21 @@ def c_instructions(f: ca.Function, prefix: str, workdir: Path) -> int | None:
 
 
 def instructions(spec_path: Path) -> list[tuple[str, int, int | None]]:
-    model = itasc_spec.load(spec_path)
-    step = model.step_function()
-    syms, expr = model._symbols, model._expressions
-    a0 = np.asarray(step(**model.default_inputs())["A"])
+    """The step Function with solver.limits off (today's) and on (the spec's limits: velocity,
+    position less the margin), and on with acceleration limits of 20 rad/s²: SX instructions and
+    the C kernel's per call."""
     tmp = Path(tempfile.mkdtemp(prefix="limits_soak_"))
-    rows = [("step Function (today)", step.n_instructions(), c_instructions(step, "today", tmp))]
-    for label, accel in (
-        ("+ bounds + SNS", math.inf),
-        ("+ bounds (with acceleration) + SNS", 20.0),
+    accel = tmp / spec_path.name
+    text = spec_path.read_text(encoding="utf-8")
+    accel.write_text(text.replace("  nominal_q:", "  acceleration_limits: 20\n  nominal_q:", 1))
+    rows = []
+    for label, model in (
+        ("step, solver.limits: off (today)", itasc_spec.load(spec_path, limits=False)),
+        ("step, solver.limits: on", itasc_spec.load(spec_path)),
+        ("step, on, acceleration limits 20 rad/s²", itasc_spec.load(accel)),
     ):
-        limits = joint_limits(model.spec.robot, 0.01, accel)
-        prev = ca.SX.sym("qdot_prev", model.n)
-        lb, ub = joint_velocity_bounds(limits, syms["q_cmd"], prev, syms["period"])
-        res = sns_joint_velocity(
-            expr["A"], expr["ydot_d"], syms["joint_weights"], syms["conflict_weights"],
-            syms["damping"], lb, ub, null_space_joints(a0),
-        )  # fmt: skip
-        outs = [expr[x.name] for x in model.outputs if x.name not in ("qdot_d", "q_cmd_next")]
-        outs += [res.qdot, syms["q_cmd"] + syms["period"] * res.qdot, res.scale, res.saturation]
-        ins = [syms[x.name] for x in model.inputs] + [prev]
-        f = ca.Function("limited", ins, outs, {"cse": True})
-        rows.append((label, f.n_instructions(), c_instructions(f, "limited", tmp)))
+        step = model.step_function()
+        rows.append((label, step.n_instructions(), c_instructions(step, "step", tmp)))
     shutil.rmtree(tmp)
     return rows
 
@@ -272,6 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--problems", type=int, default=100_000, help="soak problems per spec")
     ap.add_argument("--lp", type=int, default=600, help="LP/QP comparisons per spec and mode")
     ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--steps", type=int, default=100_000, help="closed-loop steps of the wired C")
     args = ap.parse_args(argv)
     for name, path in SPECS.items():
         rows = instructions(path)
@@ -306,6 +304,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"({time.perf_counter() - t0:.0f} s)")
         if result["violations"] or result["non_finite"] or result["worst_direction"] > 1e-9:
             return 1
+        for label, extra in (("", ""), (", acceleration 20 rad/s²", "  acceleration_limits: 20\n")):
+            t0 = time.perf_counter()
+            wired = wired_soak(path, args.steps, args.seed, extra)
+            print(f"\n## {name}{label}: the wired C step in a closed loop, {args.steps} steps")
+            print(table(("quantity", "value"), [(k, f"{v:g}") for k, v in wired.items()]))
+            print(f"({time.perf_counter() - t0:.0f} s)")
+            if any(v for k, v in wired.items() if k.startswith("violations")):
+                return 1
     print(f"\n## cylinder_lwr's rows: s_SNS / s_opt (λ = 0) for n − m > 1, {args.lp} cases each")
     print(
         table(
