@@ -1,14 +1,16 @@
 """Instructions per controller step of a built C controller, counted by callgrind.
 
-A closed loop (the robot follows q_cmd, set-points on a 0.5 Hz sine of 1 cm | 0.01 rad, as
-``bench``'s timing loop, or of another amplitude: 0.5 puts the joint limit handling to work) is linked against the controller's ``libNAME.a`` and run under callgrind twice, with
-1,000 and with 2,000 steps; only ``NAME_step`` and what it calls is counted
+A closed loop (the robot follows q_cmd, set-points on a 0.5 Hz sine of 1 cm | 0.01 rad as
+``bench``'s timing loop, or of ``--amplitude``: 0.5 keeps the joint limit handling at work) is
+linked against the controller's ``libNAME.a`` and run under callgrind twice, with 1,000 and
+with 2,000 steps; only ``NAME_step`` and what it calls is counted
 (``--toggle-collect``). The difference of the two runs divided by 1,000 is the count per
 step in the steady state: start-up (``NAME_init``, the loader resolving libm's symbols) and
 the driver's own arithmetic drop out. Instruction counts are deterministic, so unlike a time
 on a shared machine the figure can be compared from one run to the next.
 
     python benchmarks/instructions.py specs/cylinder_lwr.yaml [--opt -O2] [--by-function]
+        [--amplitude 0.5] [--limits off]
 """
 
 from __future__ import annotations
@@ -174,18 +176,22 @@ def measure(
     spec: str | Path,
     optimize: Sequence[str] = ("-O2",),
     modes: dict[str, str] | None = None,
+    amplitude: float = 0.01,
+    limits: bool | None = None,
     **config: Any,
 ) -> Count:
-    """Emit and build ``spec``'s C controller with ``optimize`` (and other CConfig fields), and
-    count its instructions per step."""
+    """Emit and build ``spec``'s C controller with ``optimize`` (and other CConfig fields;
+    ``limits``: override ``solver.limits``), and count its instructions per step with
+    set-points a sine of ``amplitude``."""
     import itasc_spec
     from itasc_spec.backends.c import CConfig, emit_and_build
 
-    model = itasc_spec.load(spec, modes)
+    model = itasc_spec.load(spec, modes, limits=limits)
     with tempfile.TemporaryDirectory(prefix="itasc_callgrind_") as tmp:
         folder = Path(tmp) / model.spec.name
         emit_and_build(model, folder, CConfig(optimize=tuple(optimize), **config))
-        return count(folder, model.spec.name, model.spec.robot.nominal_q, Path(tmp) / "run")
+        q0 = model.spec.robot.nominal_q
+        return count(folder, model.spec.name, q0, Path(tmp) / "run", amplitude)
 
 
 def shares(c: Count, name: str) -> dict[str, float]:
@@ -204,6 +210,8 @@ def shares(c: Count, name: str) -> dict[str, float]:
 
 def format_count(c: Count, top: int = 12) -> list[str]:
     lines = [f"instructions per step: {c.per_step:,.0f}" + (" (some steps held)" if c.held else "")]
+    if c.limited:
+        lines.append(f"steps at which the joint limits acted: {c.limited:.0%}")
     for fn, v in list(c.by_function.items())[:top]:
         lines.append(f"  {v:9,.0f}  {fn}")
     return lines
@@ -216,12 +224,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--precision", default="double", choices=("double", "float"))
     p.add_argument("--piece-size", type=int, default=1000)
     p.add_argument("--by-function", action="store_true", help="also list each function's share")
+    p.add_argument("--amplitude", type=float, default=0.01, help="of the set-points' sine")
+    p.add_argument("--limits", choices=("on", "off"), help="override the spec's solver.limits")
     args = p.parse_args(argv)
     why = missing()
     if why is not None:
         print(f"instructions not counted: {why}")
         return 1
-    c = measure(args.spec, args.opt.split(), precision=args.precision, piece_size=args.piece_size)
+    limits = None if args.limits is None else args.limits == "on"
+    c = measure(
+        args.spec,
+        args.opt.split(),
+        amplitude=args.amplitude,
+        limits=limits,
+        precision=args.precision,
+        piece_size=args.piece_size,
+    )
     lines = format_count(c, top=40 if args.by_function else 0)
     print("\n".join(lines))
     return 0
