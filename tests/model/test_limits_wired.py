@@ -68,8 +68,12 @@ def test_inactive_bounds_give_todays_step_bit_for_bit(spec_path: Path) -> None:
 
 
 def limited_spec(tmp_path: Path, spec_path: Path, extra: str) -> Path:
-    """``spec_path`` with ``extra`` lines added to its robot (margins, acceleration limits)."""
+    """``spec_path`` with ``extra`` lines added to its robot (margins, acceleration limits); its
+    own ``position_margins`` line dropped if ``extra`` gives one."""
     text = spec_path.read_text(encoding="utf-8")
+    if "position_margins:" in extra:
+        lines = text.splitlines(keepends=True)
+        text = "".join(ln for ln in lines if not ln.startswith("  position_margins:"))
     anchor = "  nominal_q:"
     assert anchor in text
     path = tmp_path / spec_path.name
@@ -149,7 +153,9 @@ def run_properties(model: Model, steps: int, seed: int) -> dict[str, int]:
 
 
 @pytest.mark.parametrize("spec_path", SPECS, ids=IDS)
-@pytest.mark.parametrize("extra", ["", "  position_margins: 0.05\n  acceleration_limits: 20\n"])
+@pytest.mark.parametrize(
+    "extra", ["  position_margins: 0\n", "  position_margins: 0.05\n  acceleration_limits: 20\n"]
+)
 def test_every_taken_step_is_within_the_limits(tmp_path: Path, spec_path: Path, extra: str) -> None:
     model = itasc_spec.load(limited_spec(tmp_path, spec_path, extra))
     counts = run_properties(model, 600, seed=len(extra) + len(spec_path.name))
