@@ -34,9 +34,11 @@ def prepare(
     modes: dict[str, str] | None = None,
     duration: float | None = None,
     sensing: str | None = None,
+    limits: bool | None = None,
 ) -> tuple[Model, Scenario]:
-    """The scenario (cut at ``duration``, with ``sensing``) and the model it runs on, every name
-    it uses checked against the spec (located errors) before anything runs or is written."""
+    """The scenario (cut at ``duration``, with ``sensing``) and the model it runs on (``limits``:
+    the spec's ``solver.limits`` overridden), every name it uses checked against the spec
+    (located errors) before anything runs or is written."""
     sc = scenario_of(scenario)
     if sensing is not None:
         sc = sc.with_sensing(sensing)
@@ -44,14 +46,19 @@ def prepare(
         sc = sc.shortened(duration)
     if isinstance(spec_or_model, Model):
         model = spec_or_model
+        if limits is not None and limits != model.spec.solver.limits:
+            raise ValueError("limits: give a Model with the solver.limits wanted, or a path")
         if sc.modes or modes:  # the scenario's modes are the model's spec reloaded with them
             spec = model.spec
             earlier = dict(o.split("=", 1) for o in spec.overrides)
-            model = model_for(sc, Path(spec.source), {**earlier, **(modes or {})})
+            kept = earlier.pop("solver.limits", None)  # not a mode: the solver.limits override
+            again = None if kept is None else kept == "on"
+            model = model_for(sc, Path(spec.source), {**earlier, **(modes or {})}, again)
         else:
             model_for_check(sc, model)
     else:
-        model = model_for(sc, None if spec_or_model is None else Path(spec_or_model), modes)
+        path = None if spec_or_model is None else Path(spec_or_model)
+        model = model_for(sc, path, modes, limits)
     model.require_regular_vkc()  # before anything is written: the start-up closure would stop
     return model, sc
 
@@ -80,13 +87,14 @@ def simulate(
     workdir: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
     observer: Callable[..., None] | None = None,
+    limits: bool | None = None,
 ) -> RunLog:
     """Run ``scenario`` (a file or a :class:`Scenario`) on the controller the ``backend``
     generates for ``spec_or_model`` (None: the spec the scenario names) and return its log,
     with the scenario's metrics in ``log.figures``. A bad scenario or spec raises the located
     :class:`~itasc_spec.errors.SpecError`; a bound that is not met is in the figures, not
-    raised (``log.passed``)."""
-    model, sc = prepare(spec_or_model, scenario, modes, duration, sensing)
+    raised (``log.passed``). ``limits``: override the spec's ``solver.limits``."""
+    model, sc = prepare(spec_or_model, scenario, modes, duration, sensing, limits)
     return run_prepared(model, sc, backend, workdir, progress, observer)
 
 

@@ -58,6 +58,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--out", help="output folder (default runs/NAME)")
     p.add_argument("--sensing", choices=SENSING, help="override the scenario's τ_ext sensing")
     p.add_argument("--duration", type=float, help="cut the scenario at this time [s]")
+    p.add_argument(
+        "--limits",
+        choices=("on", "off"),
+        help="override the spec's solver.limits (off: eq. 8 without the joint limit handling)",
+    )
     p.add_argument("--render", action="store_true", help="also write a few rendered frames")
     p.add_argument(
         "--animate", action="store_true", help="also write animation.gif of the run (slow)"

@@ -34,10 +34,11 @@ def simulate(
     quiet: bool = False,
     label: str | None = None,
     animate: bool = False,
+    limits: bool | None = None,
 ) -> RunSummary:
     """Run one scenario and write its log, figures and summary (and, asked for, rendered frames
-    and an animation) into ``out``."""
-    model, sc = prepare(spec, scenario, modes)
+    and an animation) into ``out``; ``limits`` overrides the spec's ``solver.limits``."""
+    model, sc = prepare(spec, scenario, modes, limits=limits)
     plant = make_plant_for(model, sc)  # before anything is written
     progress = Progress(label or f"{sc.name} ({backend})", enabled=False if quiet else None)
     progress.note(f"building the {backend} controller")
@@ -128,6 +129,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         args.render,
         args.quiet,
         animate=args.animate,
+        limits=None if args.limits is None else args.limits == "on",
     )
     for f in summary.figures:
         print(" | ".join(f.row()))

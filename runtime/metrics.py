@@ -4,20 +4,22 @@ and judged by its bound (:class:`runtime.scenario.Metric`).
 The kinds (``docs/scenarios.md``): ``error``, ``tool_error``, ``force``, ``force_error``,
 ``static_displacement`` (eq. 26), ``stiffness`` (eq. 27, in a window or along it),
 ``damper_velocity`` (eq. 28), ``time_constant`` and ``time_lag`` (eq. 25), ``settling_time``,
-``tool_motion``, ``joint_rate``, ``joint_margin`` and ``held_steps``. Every run also reports the
-limit margins (``joint_rate``, ``joint_margin``) unless its scenario lists them itself.
+``tool_motion``, ``joint_rate``, ``joint_margin``, ``joint_acceleration``, ``held_steps``,
+``status_steps`` and ``error_direction`` (the joint limits: a task slowed down, not distorted).
+Every run also reports the limit margins (``joint_rate``, ``joint_margin``) unless its scenario
+lists them itself.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from itasc_spec.model import Model
-from itasc_spec.model.status import HOLDS
+from itasc_spec.model.status import HOLDS, Status
 from runtime.loop import RunLog
 from runtime.scenario import Metric, Scenario, output_index
 from runtime.scenario_metrics import UNITS
@@ -325,6 +327,20 @@ def joint_rate(r: RunView, mt: Metric) -> Figure:
     return _limit(mt, joint_rate_figure(r.log, r.model, r.sel(mt)))
 
 
+def joint_acceleration(r: RunView, mt: Metric) -> Figure:
+    """The largest change of a joint's command rate from one step to the next, over the period
+    [rad/s²] (the spec's ``robot.acceleration_limits`` bound it where given)."""
+    log, sel = r.log, r.sel(mt)
+    q_cmd, t = log.q_cmd[sel], log.t[sel]
+    rates = np.diff(q_cmd, axis=0) / np.diff(t)[:, None]
+    acc = np.abs(np.diff(rates, axis=0)) / np.diff(t)[1:, None] if len(rates) > 1 else rates[:0]
+    if acc.size == 0:
+        return _judge(mt, "peak joint command acceleration", math.nan, None, "rad/s²")
+    j = int(np.argmax(acc.max(axis=0)))
+    name = f"peak joint command acceleration ({r.model.spec.robot.joints[j].name})"
+    return _judge(mt, name, float(acc[:, j].max()), None, "rad/s²")
+
+
 def joint_margin(r: RunView, mt: Metric) -> Figure:
     return _limit(mt, joint_margin_figure(r.log, r.model, r.sel(mt)))
 
@@ -338,20 +354,53 @@ def _limit(mt: Metric, fig: Figure) -> Figure:
 
 
 def held_steps(r: RunView, mt: Metric) -> Figure:
+    return status_steps(r, replace(mt, bits=("HOLDS",)))
+
+
+def status_steps(r: RunView, mt: Metric) -> Figure:
+    """The steps of the window whose status has one of the metric's ``bits`` (a count, or with
+    ``share`` their share of the window's steps)."""
+    mask = 0
+    for name in mt.bits:
+        mask |= int(HOLDS) if name == "HOLDS" else int(Status[name])
     sel = r.sel(mt)
-    count = float(np.count_nonzero(r.log.status[sel] & int(HOLDS)))
-    return _judge(mt, "steps the controller held (a HOLDS status bit)", count, None, "steps")
+    flagged = np.count_nonzero(r.log.status[sel] & mask)
+    what = "a HOLDS status bit" if mt.bits == ("HOLDS",) else " or ".join(mt.bits)
+    if mt.share:
+        share = 100.0 * flagged / max(int(np.count_nonzero(sel)), 1)
+        return _judge(mt, f"share of the steps with {what}", share, None, "%")
+    held = "held" if mt.bits == ("HOLDS",) else "flagged"
+    return _judge(mt, f"steps the controller {held} ({what})", float(flagged), None, "steps")
+
+
+def error_direction(r: RunView, mt: Metric) -> Figure:
+    """How well the error y_d − y of the outputs (of ``task``, default all) keeps its direction
+    through the window: the least cosine between it at a step and at the window's first step
+    (1: the task stopped along its error, not distorted; a task blocked by a joint limit)."""
+    rows = [row.index for row in r.model.rows if mt.task is None or row.task == mt.task]
+    sel = r.sel(mt)
+    e = (r.log.y_d[sel] - r.log.y[sel])[:, rows]
+    norm = np.linalg.norm(e, axis=1)
+    if e.shape[0] == 0 or norm[0] == 0.0:
+        cos = math.nan
+    else:
+        cos = float(np.min((e @ e[0]) / np.where(norm > 0.0, norm, 1.0) / norm[0]))
+    name = f"direction of the error of {mt.task or 'the outputs'} kept: least cos to its first"
+    return _judge(mt, name, cos, None, "")
 
 
 def joint_rate_figure(log: RunLog, model: Model, sel: np.ndarray | None = None) -> Figure:
     """The fastest joint command of the run as a fraction of its joint's velocity limit (the
-    URDF's or the spec's): below 1, no step of the generated C/FMU has VELOCITY_LIMIT."""
+    URDF's or the spec's): at most 1 (the limit handling holds a joint at its limit), no step
+    of the generated C/FMU has VELOCITY_LIMIT (|q̇_d| above it); up to the rounding of the
+    differences of q_cmd."""
     limits = np.array([j.velocity for j in model.spec.robot.joints])
     q_cmd, t = (log.q_cmd, log.t) if sel is None else (log.q_cmd[sel], log.t[sel])
     rates = np.abs(np.diff(q_cmd, axis=0)) / np.diff(t)[:, None]
     peak = 100.0 * float(np.max(rates / limits)) if len(rates) else 0.0
     name = "peak joint command rate, of its joint's velocity limit"
-    return Figure(name, peak, None, "%", "< 100 % (no VELOCITY_LIMIT)", peak < 100.0)
+    ok = peak <= 100.0 * (1.0 + 1e-9)
+    return Figure(name, peak, None, "%", "≤ 100 % (no VELOCITY_LIMIT)", ok)
 
 
 def joint_margin_figure(log: RunLog, model: Model, sel: np.ndarray | None = None) -> Figure:
@@ -380,7 +429,10 @@ KINDS: dict[str, Callable[[RunView, Metric], Figure]] = {
     "tool_motion": tool_motion,
     "joint_rate": joint_rate,
     "joint_margin": joint_margin,
+    "joint_acceleration": joint_acceleration,
     "held_steps": held_steps,
+    "status_steps": status_steps,
+    "error_direction": error_direction,
 }
 ALWAYS = ("joint_rate", "joint_margin")  # reported by every run
 

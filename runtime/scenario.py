@@ -189,6 +189,8 @@ class Metric:
     tolerance: float | None = None
     along: bool = False
     every: float | None = None  # with along: the length [s] of the blocks measured one by one
+    bits: tuple[str, ...] = ()  # status_steps: the status bits counted (names, or HOLDS)
+    share: bool = False  # status_steps: the share of the window's steps [%], not their count
     loc: Location = NOWHERE
     key: str = "metrics"
 
@@ -375,10 +377,14 @@ def check_spec_matches(scenario: Scenario, spec_name: str, spec_path: Path) -> N
 
 
 def model_for(
-    scenario: Scenario, spec: Path | None = None, modes: dict[str, str] | None = None
+    scenario: Scenario,
+    spec: Path | None = None,
+    modes: dict[str, str] | None = None,
+    limits: bool | None = None,
 ) -> Model:
     """The model a scenario runs on: ``spec`` (default: the scenario's own) with the scenario's
-    mode overrides, then ``modes`` (the command line's, which win), every name checked first."""
+    mode overrides, then ``modes`` (the command line's, which win), every name checked first;
+    ``limits`` overrides the spec's ``solver.limits`` (False: eq. 8 without the joint limits)."""
     import itasc_spec
     from itasc_spec.spec import load_spec
 
@@ -393,7 +399,7 @@ def model_for(
         (Ref(k, Location("<command line>"), f"--mode {k}"), v) for k, v in (modes or {}).items()
     ]
     overrides.update(_full_labels(given, plain))
-    return itasc_spec.load(path, overrides)
+    return itasc_spec.load(path, overrides, limits=limits)
 
 
 def _full_labels(refs: list[tuple[Ref, str]], spec: Spec) -> dict[str, str]:

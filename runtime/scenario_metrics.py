@@ -7,6 +7,7 @@ import math
 from typing import Protocol
 
 from itasc_spec.errors import SpecError
+from itasc_spec.model.status import Status
 from itasc_spec.spec.reader import Mapping, as_float, as_str, type_name
 from itasc_spec.spec.yaml_source import Node
 from runtime.scenario import SOURCES, STATS, Bound, Metric, Ref
@@ -27,7 +28,10 @@ METRIC_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "tool_motion": (("unit", "target"), ()),
     "joint_rate": ((), ()),
     "joint_margin": ((), ()),
+    "joint_acceleration": ((), ()),
     "held_steps": ((), ()),
+    "status_steps": (("bits", "share"), ("bits",)),
+    "error_direction": (("task",), ("window",)),
 }
 METRIC_SOURCES = {  # the sources each force metric can take its force from
     "force": SOURCES,
@@ -35,6 +39,7 @@ METRIC_SOURCES = {  # the sources each force metric can take its force from
     "settling_time": ("controller", "contact"),
 }
 UNITS = {"m": 1.0, "mm": 1e3, "rad": 1.0, "deg": 180.0 / math.pi}
+STATUS_NAMES = (*(b.name for b in Status if b and b.name), "HOLDS")  # status_steps' bits
 
 
 class Reader(Protocol):
@@ -94,16 +99,8 @@ def read_metric(r: Reader, node: Node, key: str, windows: dict[str, tuple[float,
         unit = as_str(u, f"{key}.unit")
         if unit not in UNITS:
             raise SpecError(u.loc, f"{key}.unit", f"unknown unit '{unit}'", ", ".join(UNITS))
-    along = False
-    if (a := m.get("along")) is not None:
-        if not isinstance(a.value, bool):
-            raise SpecError(
-                a.loc,
-                f"{key}.along",
-                f"expected true or false, got {type_name(a.value)}",
-                "true: at every sample of the window",
-            )
-        along = a.value
+    along = _flag(m, "along", key, "true: at every sample of the window")
+    share = _flag(m, "share", key, "true: the share of the window's steps, in %")
     since = None if (s := m.get("since")) is None else r.time(m, "since", key)
     if since is not None and window is not None and not window[0] <= since < window[1]:
         raise SpecError(
@@ -142,9 +139,38 @@ def read_metric(r: Reader, node: Node, key: str, windows: dict[str, tuple[float,
         tolerance=tolerance,
         along=along,
         every=every,
+        bits=() if (b := m.get("bits")) is None else _bits(b, f"{key}.bits"),
+        share=share,
         loc=node.loc,
         key=key,
     )
+
+
+def _flag(m: Mapping, name: str, key: str, valid: str) -> bool:
+    if (a := m.get(name)) is None:
+        return False
+    if not isinstance(a.value, bool):
+        raise SpecError(
+            a.loc, f"{key}.{name}", f"expected true or false, got {type_name(a.value)}", valid
+        )
+    return a.value
+
+
+def _bits(node: Node, key: str) -> tuple[str, ...]:
+    """Status bit names (``TASK_SCALED``, ``SATURATED``, ..., or ``HOLDS``: any hold bit)."""
+    items = node.value if isinstance(node.value, list) else [node]
+    if not items:
+        raise SpecError(node.loc, key, "no status bit given", ", ".join(STATUS_NAMES))
+    names = []
+    for k, item in enumerate(items):
+        where = f"{key}[{k}]" if isinstance(node.value, list) else key
+        name = as_str(item, where)
+        if name not in STATUS_NAMES:
+            raise SpecError(
+                item.loc, where, f"unknown status bit '{name}'", ", ".join(STATUS_NAMES)
+            )
+        names.append(name)
+    return tuple(names)
 
 
 def _bound(node: Node, key: str) -> Bound:
