@@ -147,6 +147,43 @@ def experiments() -> list[Scenario]:
     return sorted(rows, key=lambda sc: (sc.number or 0, sc.name))
 
 
+def limit_experiments() -> list[Scenario]:
+    """The other scenarios of ``specs/experiments/`` (issue 11's joint limits), by name."""
+    found = [load_scenario(p) for p in sorted(EXPERIMENTS.glob("*.yaml"))]
+    return [sc for sc in found if sc.table_i is None]
+
+
+def limit_runs(
+    table_i: list[RunSummary], backend: str, out: Path, quiet: bool = False
+) -> tuple[list[str], list[str]]:
+    """The joint-limit experiments with limits on and off, Table I's again with limits off
+    (in ``out/limits_off``): REPORT.md's section (:mod:`runtime.limits_report`) and the names
+    of the limits-on runs that missed a bound or Table I's that changed."""
+    from runtime.limits_report import Comparison, limits_lines
+
+    off = out / "limits_off"
+    pairs = []
+    for sc in limit_experiments():
+        on = simulate(None, sc, backend, out / sc.name, quiet=quiet, label=f"{sc.name} on")
+        again = simulate(None, sc, backend, off / sc.name, quiet=quiet, limits=False)
+        pairs.append(Comparison(on, again))
+        print(f"{sc.name}: {'ok' if on.passed else 'BOUND NOT MET'} — {on.folder / 'summary.md'}")
+    table = []
+    for done in table_i:
+        sc = done.scenario
+        again = simulate(None, sc, backend, off / done.folder.name, quiet=True, limits=False)
+        table.append(Comparison(done, again))
+        same = "the same figures" if table[-1].same_figures else "OTHER FIGURES"
+        print(f"exp. {sc.number} ({sc.sensing}) with limits off: {same}")
+    failed = [f"{c.on.scenario.name}" for c in pairs if not c.on.passed]
+    failed += [
+        f"{c.on.scenario.name} ({c.on.scenario.sensing}) with limits off"
+        for c in table
+        if not c.same_figures
+    ]
+    return limits_lines(pairs, table), failed
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from runtime.safety import all_studies, robustness_lines
 
@@ -164,13 +201,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     for st in studies:
         verdict = "ok" if all(f.passed is not False for f in st.figures) else "BOUND NOT MET"
         print(f"safety: {st.title}: {verdict}")
-    report = write_report(runs, out, robustness_lines(studies))
+    limits, failed_limits = limit_runs(runs, args.backend, out, args.quiet)
+    report = write_report(runs, out, robustness_lines(studies) + limits)
     print(f"wrote {report}")
     failed = [r for r in runs if not r.passed]
     failed_studies = [s for s in studies if any(f.passed is False for f in s.figures)]
-    if failed or failed_studies:
+    if failed or failed_studies or failed_limits:
         names = [f"{r.scenario.name} ({r.scenario.sensing})" for r in failed]
-        names += [s.title for s in failed_studies]
+        names += [s.title for s in failed_studies] + failed_limits
         print(f"{report}: bounds not met in {', '.join(names)}", file=sys.stderr)
         return 1
     return 0

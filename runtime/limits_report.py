@@ -1,6 +1,8 @@
-"""REPORT.md's section on the joint limits (issue 11, item 7): experiments 7 and 8, exp. 7 also
-with ``solver.limits: off`` (today's controller) for comparison, and the six Table I
-experiments run again with limits off: the same figures when no bound is active."""
+"""REPORT.md's section on the joint limits (issue 11, item 7), built from the scenario files of
+``specs/experiments/`` that are no row of Table I (experiments 7 and 8: their metrics and
+bounds are in the files): each one run with ``solver.limits`` on (the default) and off
+(today's controller) side by side, and the experiments of Table I run again with limits off,
+which give the same figures when no bound is active."""
 
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ LIMITED = int(Status.SATURATED | Status.TASK_SCALED)
 
 @dataclass(frozen=True)
 class Comparison:
-    """One experiment with limits on and off."""
+    """One scenario run with limits on and off."""
 
     on: RunSummary
     off: RunSummary
@@ -51,60 +53,52 @@ def _table(rows: Sequence[Sequence[str]], head: tuple[str, ...]) -> list[str]:
     return lines + ["| " + " | ".join(r) + " |" for r in rows]
 
 
-def _figures(run: RunSummary) -> list[str]:
-    return _table(
-        [f.row() for f in run.figures], ("figure", "measured", "predicted", "bound", "met")
-    )
-
-
-def _side_by_side(on: RunSummary, off: RunSummary) -> list[str]:
-    by_name: dict[str, Figure] = {f.name: f for f in off.figures}
+def _side_by_side(c: Comparison) -> list[str]:
+    by_name: dict[str, Figure] = {f.name: f for f in c.off.figures}
     rows = []
-    for f in on.figures:
+    for f in c.on.figures:
         other = by_name.get(f.name)
         row = f.row()
         rows.append((row[0], row[1], "-" if other is None else other.row()[1], row[3], row[4]))
     return _table(rows, ("figure", "limits on", "limits off (today)", "bound", "met (on)"))
 
 
-def limits_lines(
-    fast: RunSummary, fast_off: RunSummary, blocked: RunSummary, table_i: list[Comparison]
-) -> list[str]:
-    """The section, in Markdown."""
+def _link(run: RunSummary, root: str = "") -> str:
+    return f"[summary]({root}{run.folder.name}/summary.md)"
+
+
+def limits_lines(scenarios: list[Comparison], table_i: list[Comparison]) -> list[str]:
+    """The section, in Markdown: ``scenarios`` the joint-limit experiments, ``table_i`` the
+    experiments of Table I, each with limits on and off."""
     lines = [
         "## Joint limits (issue 11)",
         "",
         "The generated controller keeps every joint within its position limits less "
         "`robot.position_margins`, its velocity limit and (if given) its acceleration limit "
         "(`solver.limits: on`, the default: saturation in the null space with task scaling, "
-        "docs/math.md); `SATURATED` (256) and `TASK_SCALED` (512) say when it acted.",
+        "docs/math.md); `SATURATED` (256) and `TASK_SCALED` (512) say when it acted. Each "
+        "experiment below is a scenario file of `specs/experiments/` with its metrics and "
+        "bounds; it is also run with `solver.limits: off` (today's controller, `simulate "
+        "--limits off`), whose figures are shown next to them (its bounds are not required).",
         "",
-        f"### Experiment {fast.scenario.number}: {fast.scenario.title}",
-        "",
-        f"([summary]({fast.folder.name}/summary.md); the same run with `solver.limits: off`: "
-        f"[summary]({fast_off.folder.parent.name}/{fast_off.folder.name}/summary.md))",
-        "",
-        *_side_by_side(fast, fast_off),
-        "",
-        "With limits off the joints are commanded beyond their velocity limits (the robot's "
-        "own controller would stop); with limits on the task goes round the same circle more "
-        "slowly. The distance from the circle during the move is the joint impedance's lag "
-        "behind q_cmd at the joints' top speed (eq. 12 in the plant: D q̇ / K_q), not a "
-        "distorted command: the commanded task velocity A q̇_d is s times eq. 8's A q̇⁰ "
-        "within 1e-9 (tests/model/test_limits_wired.py, tests/backends/test_hostile_inputs.py)"
-        "; with limits off the lag is larger, as the joints are commanded faster.",
-        "",
-        f"### Experiment {blocked.scenario.number}: {blocked.scenario.title}",
-        "",
-        f"([summary]({blocked.folder.name}/summary.md))",
-        "",
-        *_figures(blocked),
-        "",
+    ]
+    for c in scenarios:
+        sc = c.on.scenario
+        lines += [
+            f"### {sc.name}: {sc.title}",
+            "",
+            f"(`{sc.source}`; {_link(c.on)}; limits off: {_link(c.off, 'limits_off/')}; "
+            f"{c.limited_steps} steps limited; {c.on.verdict})",
+            "",
+            *_side_by_side(c),
+            "",
+        ]
+    lines += [
         "### Table I with limits on and off",
         "",
-        "Each experiment of Table I run again with `solver.limits: off` (today's controller): "
-        "where no bound is active the limit handling's q̇_d is eq. 8's in every bit, so the "
-        "runs and their figures are the same.",
+        "Each experiment of Table I run again with `solver.limits: off`: where no bound is "
+        "active the limit handling's q̇_d is eq. 8's in every bit, so the runs and their "
+        "figures are the same.",
         "",
     ]
     rows = []
@@ -125,5 +119,6 @@ def limits_lines(
     return lines
 
 
-def limits_passed(runs: list[RunSummary], table_i: list[Comparison]) -> bool:
-    return all(r.passed for r in runs) and all(c.same_figures for c in table_i)
+def limits_passed(scenarios: list[Comparison], table_i: list[Comparison]) -> bool:
+    """Every bound of the limits-on runs met, and Table I the same with limits off."""
+    return all(c.on.passed for c in scenarios) and all(c.same_figures for c in table_i)

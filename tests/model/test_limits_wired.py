@@ -182,3 +182,51 @@ def test_a_held_step_leaves_the_command_at_rest(tmp_path: Path) -> None:
     after = c.step(q, np.zeros(model.n), y_d)
     step = 5.0 * model.spec.control.period
     assert np.all(np.abs(after["qdot_d"]) <= step * (1 + 1e-12)), after["qdot_d"]
+
+
+def _trapezoid(u: float, duration: float) -> tuple[float, float]:
+    """The share of a move done at time u and its rate [1/s]: a trapezoidal velocity profile
+    accelerating and decelerating for a quarter of ``duration`` each (the scenarios' moves)."""
+    ta = 0.25 * duration
+    top = 1.0 / (duration - ta)
+    if u <= 0.0 or u >= duration:
+        return (0.0 if u <= 0.0 else 1.0), 0.0
+    if u < ta:
+        return 0.5 * top * u * u / ta, top * u / ta
+    if u > duration - ta:
+        v = duration - u
+        return 1.0 - 0.5 * top * v * v / ta, top * v / ta
+    return 0.5 * top * ta + top * (u - ta), top
+
+
+def test_a_move_too_fast_for_the_joints_keeps_the_tool_on_its_path() -> None:
+    """Experiment 7's moves (θ to 2 rad in 0.2 s, then by 1 rad in 0.5 s: ten times exp. 4's
+    speed) on a robot that follows q_cmd exactly: the task is slowed down (θ lags its
+    set-point), h and r stay on the circle within 1 mm, no joint is commanded beyond its
+    velocity limit, and θ arrives. (In the MuJoCo loop, specs/experiments/exp7.yaml, the joint
+    impedance's lag adds to it.)"""
+    model = itasc_spec.load(CYLINDER_SPEC, {"cyl.h": "position", "cyl.theta": "position"})
+    f = model.step_function()
+    state = model.default_inputs()
+    names = [r.name for r in model.rows]
+    h, r, th = names.index("h"), names.index("r"), names.index("theta")
+    y0 = state["y_d"].copy()
+    vel = np.array([j.velocity for j in model.spec.robot.joints])
+    path, lag, scaled = 0.0, 0.0, 0
+    for k in range(2800):
+        first, rate1 = _trapezoid(k * 1e-3, 0.2)
+        second, rate2 = _trapezoid(k * 1e-3 - 1.0, 0.5)
+        state["y_d"], state["y_d_dot"] = y0.copy(), np.zeros(model.m)
+        state["y_d"][th] = y0[th] + first * (2.0 - y0[th]) - second
+        state["y_d_dot"][th] = rate1 * (2.0 - y0[th]) - rate2
+        out = {name: np.asarray(v).ravel() for name, v in f(**state).items()}
+        assert np.all(np.abs(out["qdot_d"]) <= vel * (1 + 1e-12))
+        y = out["y"]
+        path = max(path, abs(y[h] - y0[h]), abs(y[r] - y0[r]))
+        lag = max(lag, abs(y[th] - state["y_d"][th]))
+        scaled += bool(out["task_scale"][0] < 1.0)
+        q = out["q_cmd_next"]
+        state.update(q=q, q_cmd=q, chi_f_guess=out["chi_f"], qdot_d_prev=out["qdot_d"])
+    assert scaled > 50 and lag > 0.05, (scaled, lag)  # slowed down: θ behind its set-point
+    assert path < 1e-3, path  # the tool on the circle
+    assert abs(y[th] - 1.0) < 1e-3  # and θ arrives
