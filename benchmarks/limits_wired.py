@@ -24,6 +24,7 @@ import numpy as np
 
 import itasc_spec
 from itasc_spec.backends.c import emit_and_build, load
+from itasc_spec.model.limits import joint_limits
 from itasc_spec.model.status import HOLDS
 from reference import limits_qp as lq
 
@@ -50,12 +51,10 @@ def wired_soak(spec_path: Path, steps: int, seed: int, extra: str = "") -> dict[
 
 
 def _loop(model: Any, lib: Any, today: Any, steps: int, seed: int) -> dict[str, Any]:
-    joints = model.spec.robot.joints
-    lower = np.array([j.lower for j in joints])
-    upper = np.array([j.upper for j in joints])
-    vel = np.array([j.velocity for j in joints])
-    acc = np.array([j.acceleration for j in joints])
-    margin = np.array([j.margin for j in joints])
+    lim = joint_limits(model.spec.robot)
+    lower, upper, vel, acc, margin = map(
+        np.array, (lim.lower, lim.upper, lim.velocity, lim.acceleration, lim.margin)
+    )
     weights = np.asarray(model.spec.solver.joint_weights, dtype=float)
     period = float(model.spec.control.period)
     n, m = model.n, model.m

@@ -26,6 +26,7 @@ import pytest
 import itasc_spec
 from itasc_spec.backends.casadi.controller import CasadiController
 from itasc_spec.model import Model
+from itasc_spec.model.limits import joint_limits
 from itasc_spec.model.status import HOLDS, Status
 from reference import limits_qp as lq
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_problem
@@ -86,12 +87,10 @@ def run_properties(model: Model, steps: int, seed: int) -> dict[str, int]:
     spec = model.spec
     off = Model(replace(spec, solver=replace(spec.solver, limits=False)))  # today's step
     c = CasadiController.of(model)
-    joints = model.spec.robot.joints
-    lower = np.array([j.lower for j in joints])
-    upper = np.array([j.upper for j in joints])
-    vel = np.array([j.velocity for j in joints])
-    acc = np.array([j.acceleration for j in joints])
-    margin = np.array([j.margin for j in joints])
+    lim = joint_limits(model.spec.robot)
+    lower, upper, vel, acc, margin = map(
+        np.array, (lim.lower, lim.upper, lim.velocity, lim.acceleration, lim.margin)
+    )
     period = float(model.spec.control.period)
     rng = np.random.default_rng(seed)
     q = np.array(model.spec.robot.nominal_q)
