@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -16,6 +17,7 @@ from runtime.metrics import Figure
 from runtime.report import RunSummary
 
 LIMITED = int(Status.SATURATED | Status.TASK_SCALED)
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,12 @@ def _side_by_side(c: Comparison) -> list[str]:
     return _table(rows, ("figure", "limits on", "limits off (today)", "bound", "met (on)"))
 
 
+def _relative(source: str) -> str:
+    """A scenario's file as the repository names it (``specs/experiments/exp7.yaml``)."""
+    path = Path(source)
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else source
+
+
 def _link(run: RunSummary, root: str = "") -> str:
     return f"[summary]({root}{run.folder.name}/summary.md)"
 
@@ -87,7 +95,7 @@ def limits_lines(scenarios: list[Comparison], table_i: list[Comparison]) -> list
         lines += [
             f"### {sc.name}: {sc.title}",
             "",
-            f"(`{sc.source}`; {_link(c.on)}; limits off: {_link(c.off, 'limits_off/')}; "
+            f"(`{_relative(sc.source)}`; {_link(c.on)}; limits off: {_link(c.off, 'limits_off/')}; "
             f"{c.limited_steps} steps limited; {c.on.verdict})",
             "",
             *_side_by_side(c),
