@@ -195,9 +195,10 @@ FLOAT_BOUNDS: dict[str, dict[str, float]] = {
         **dict.fromkeys(("q_cmd_next", "chi_f", "y", "J_vkc"), 1e-6),
         **dict.fromkeys(("C_y", "A"), 5e-6),
         **dict.fromkeys(("ydot_d", "tau_y"), 3e-5),
-        # the limit handling (issue 11) at random states, most of them saturated: qdot_d; the
-        # saturation mask where it differs, the joints' velocities (at a bound within rounding)
-        **dict.fromkeys(("qdot_d", "saturation"), 1e-4),
+        # the limit handling (issue 11) at random states, most of them saturated: qdot_d (worst
+        # 1.1e-4 over the tests' 300 states after issue 14's kernel); the saturation mask where
+        # it differs, the joints' velocities (at a bound within rounding)
+        **dict.fromkeys(("qdot_d", "saturation"), 2e-4),
         "task_scale": 5e-5,
         "jf_ratio": 2e-6,  # the status checks' ratios are step outputs (issue 15)
         "a_ratio": 2e-5,

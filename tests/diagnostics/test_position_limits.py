@@ -17,6 +17,9 @@ NOMINAL = "  nominal_q: [0.0, 0.42, 0.0, -1.27, 0.0, 1.45, 0.0]"
 def spec_with(tmp_path: Path, q7: float, extra: str = "") -> Path:
     text = CYLINDER_SPEC.read_text(encoding="utf-8")
     assert NOMINAL in text
+    # the spec's own margin (0.05 rad) gives way to this one
+    lines = text.splitlines(keepends=True)
+    text = "".join(ln for ln in lines if not ln.startswith("  position_margins:"))
     new = NOMINAL.replace("0.0]", f"{q7!r}]") + "\n  position_margins: 0.1" + extra
     path = tmp_path / "near.yaml"
     path.write_text(text.replace(NOMINAL, new), encoding="utf-8")
