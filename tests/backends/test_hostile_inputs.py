@@ -356,8 +356,10 @@ def check_run(run: Run, steps: int, limits: bool | None = None) -> dict[str, int
     kinds = (*STEP_KINDS, *OTHER_KINDS, *LIMITS_KINDS.get(limits, ()))  # type: ignore[arg-type]
     missing = [k for k in kinds if counts.get(k, 0) == 0]
     assert not missing, (missing, counts)
-    if limits:  # never too fast: no warning of it, nothing held as implausible
-        assert counts["velocity_limit"] == counts["implausible_result"] == 0, counts
+    if limits:  # never too fast: no warning of it, and on inputs of ordinary size nothing held
+        # as implausible (an inf of a singular solve is NONFINITE_RESULT too; a set-point rate
+        # of DBL_MAX gives an eq. 8 result whose size SNS does not scale: held, as today's)
+        assert counts["velocity_limit"] == counts["implausible_moderate"] == 0, counts
     assert counts["invalid_params"] == 0, counts  # a step never sets it
     return counts
 

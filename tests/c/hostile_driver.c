@@ -114,6 +114,18 @@ static long set_params_period = 0; /* in range, refused: not the period init fix
 static long uninit_steps = 0, uninit_refusals = 0; /* on controllers init never accepted */
 static long injected_steps = 0, huge_steps = 0, special_steps = 0, w_zero = 0, w_one = 0;
 static long taken_fast = 0, taken_fast_ok = 0;
+/* held as implausible on inputs of ordinary size (every |x| <= 1e100): with the joint limits on
+ * there is none (a set-point rate of DBL_MAX gives an eq. 8 result too large to scale, held so,
+ * and an inf of a singular solve is also NONFINITE_RESULT) */
+static long implausible_moderate = 0;
+
+static int hd_moderate(const double *x, int n) {
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!(fabs(x[i]) <= 1e100)) return 0;
+    }
+    return 1;
+}
 static long episodes = 0, kind_steps[3], kind_held[3], kind_ok[3];
 static const char *const KIND_NAMES[] = {"track", "sweep", "jump"};
 
@@ -374,6 +386,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     }
     if (status & HD_HOLDS) {
         ++steps_held;
+        implausible_moderate += (status & HD_IMPLAUSIBLE_RESULT) && !(status & HD_NONFINITE_RESULT)
+                                && hd_moderate((const double *)in, N_INPUT_DOUBLES);
         HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT | HD_SATURATED | HD_TASK_SCALED)),
                  "held step with a limit bit", status);
         HD_CHECK(memcmp(out->q_cmd, before.q_cmd, sizeof out->q_cmd) == 0,
@@ -612,6 +626,7 @@ int main(int argc, char **argv) {
                KIND_NAMES[b], kind_held[b], KIND_NAMES[b], kind_ok[b]);
     }
     printf("taken_fast %ld\ntaken_fast_ok %ld\n", taken_fast, taken_fast_ok);
+    printf("implausible_moderate %ld\n", implausible_moderate);
     printf("limits_saturated %ld\nlimits_scaled %ld\nlimits_direction %ld\n", limits_saturated,
            limits_scaled, limits_direction);
     printf("limits_worst_direction %.3g\n", limits_worst_direction);
