@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import casadi as ca
 
 from itasc_spec.model import se3
 from itasc_spec.model.linalg import solve
-from itasc_spec.model.vkc import vkc_pose_and_jacobian
+from itasc_spec.model.vkc import exact_trig, vkc_pose_and_jacobian
 from itasc_spec.spec.schema import PrimitiveType
 
 # below this |sin θ| the log map is taken from the small-angle (θ ≈ sin θ) or the θ ≈ π formula
@@ -84,21 +85,77 @@ def log_error(t_vkc: ca.SX, t_rob: ca.SX) -> ca.SX:
     return ca.vertcat(p_e, w)
 
 
+# The Newton steps after the first move each rotation coordinate by at most this much [rad]:
+# within it the series of :func:`_small_angle` are exact to rounding (their first omitted terms
+# are δ⁹/9! < 6e-18 and δ¹⁰/10! < 3e-20).
+SERIES_STEP = 0.05
+
+
+class Closure(NamedTuple):
+    """The per-step loop closure of one task (:func:`close_loop`), all at χ_f."""
+
+    chi: ca.SX  # χ_f
+    jac: ca.SX  # J_vkc(χ_f)
+    residual: ca.SX  # closure_residual(χ_f)
+    t_vkc: ca.SX  # T_vkc(χ_f)
+    trig: list[tuple[ca.SX, ca.SX] | None]  # (cos, sin) of χ_f's rotation coordinates
+
+
+def _small_angle(d: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(cos d, sin d) for |d| ≤ SERIES_STEP, by their Taylor series to degree 8 and 7."""
+    d2 = d * d
+    cos_d = 1 + d2 * (-1 / 2 + d2 * (1 / 24 + d2 * (-1 / 720 + d2 * (1 / 40320))))
+    sin_d = d * (1 + d2 * (-1 / 6 + d2 * (1 / 120 + d2 * (-1 / 5040))))
+    return cos_d, sin_d
+
+
+def _advance(
+    prims: Sequence[PrimitiveType],
+    chi: ca.SX,
+    trig: list[tuple[ca.SX, ca.SX] | None],
+    step: ca.SX,
+) -> tuple[ca.SX, list[tuple[ca.SX, ca.SX] | None]]:
+    """χ + step, each rotation coordinate's step limited to ±SERIES_STEP, and the new (cos,
+    sin) from the old by angle addition: no sin/cos of χ itself."""
+    coords: list[ca.SX] = []
+    new_trig: list[tuple[ca.SX, ca.SX] | None] = []
+    for i, old in enumerate(trig):
+        if old is None:
+            coords.append(chi[i] + step[i])
+            new_trig.append(None)
+            continue
+        d = ca.fmin(ca.fmax(step[i], -SERIES_STEP), SERIES_STEP)
+        (c, s), (cd, sd) = old, _small_angle(d)
+        coords.append(chi[i] + d)
+        new_trig.append((c * cd - s * sd, s * cd + c * sd))
+    return ca.vertcat(*coords), new_trig
+
+
 def close_loop(
     prims: Sequence[PrimitiveType], t_rob: ca.SX, chi_guess: ca.SX, iterations: int
-) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+) -> Closure:
     """χ ← χ + J_vkc(χ)⁻¹ e(χ), ``iterations`` times (e: :func:`pose_error`).
 
-    Returns (χ, J_vkc(χ), residual(χ), T_vkc(χ)) at the final χ, the residual by
-    :func:`closure_residual`.
+    The first step is taken in full, with sin and cos of the new χ; every later one moves a
+    rotation coordinate by at most SERIES_STEP (at 1 kHz they move by the first step's error
+    squared: 4e-9 rad with the joints at their velocity limits), its sine and cosine by angle
+    addition from the last ones. A step so limited has not converged, and the residual, of the
+    χ actually reached, says so. Returns χ_f, J_vkc, the residual (:func:`closure_residual`),
+    T_vkc and the rotations' (cos, sin), all at χ_f.
     """
     chi = chi_guess
-    t_vkc, jac = vkc_pose_and_jacobian(prims, chi)
-    for _ in range(iterations):
-        chi = chi + solve(jac, pose_error(t_vkc, t_rob))
-        t_vkc, jac = vkc_pose_and_jacobian(prims, chi)
+    trig = exact_trig(prims, chi)
+    t_vkc, jac = vkc_pose_and_jacobian(prims, chi, trig)
+    for k in range(iterations):
+        step = solve(jac, pose_error(t_vkc, t_rob))
+        if k == 0:
+            chi = chi + step
+            trig = exact_trig(prims, chi)
+        else:
+            chi, trig = _advance(prims, chi, trig, step)
+        t_vkc, jac = vkc_pose_and_jacobian(prims, chi, trig)
     residual = closure_residual(t_vkc, t_rob)
-    return chi, jac, residual, t_vkc
+    return Closure(chi, jac, residual, t_vkc, trig)
 
 
 def wrap_to(chi: ca.SX, ref: ca.SX, rotation: Sequence[bool]) -> ca.SX:

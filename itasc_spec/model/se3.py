@@ -58,7 +58,11 @@ def adjoint(t: ca.SX) -> ca.SX:
 
 def axis_rotation(axis: int, angle: ca.SX) -> ca.SX:
     """Rotation about the x (0), y (1) or z (2) axis."""
-    c, s = ca.cos(angle), ca.sin(angle)
+    return elementary_rotation(axis, ca.cos(angle), ca.sin(angle))
+
+
+def elementary_rotation(axis: int, c: ca.SX, s: ca.SX) -> ca.SX:
+    """Rotation about the x (0), y (1) or z (2) axis by the angle of cosine c and sine s."""
     if axis == 0:
         return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, -s), ca.horzcat(0, s, c))
     if axis == 1:

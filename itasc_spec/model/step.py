@@ -155,12 +155,13 @@ class Model:
             k = kin[task.o2]
             t_rob = self._task_pose(task, k)
             prims = [p.type for p in task.vkc]
-            chi, j_vkc, residual, _ = close_loop(
+            closure = close_loop(
                 prims,
                 t_rob,
                 s["chi_f_guess"][6 * ti : 6 * ti + 6],
                 self.spec.solver.closure_iterations,
             )
+            chi, j_vkc, residual = closure.chi, closure.jac, closure.residual
             chis.append(chi)
             residuals.append(residual)
             jacobians.append(j_vkc)
@@ -186,7 +187,7 @@ class Model:
                 row += 1
             obj = self.spec.object(task.o1)
             if obj is not None and task_rows:
-                j_s = vkc_spatial_jacobian(prims, chi)
+                j_s = vkc_spatial_jacobian(prims, chi, closure.trig)
                 c_f = feature_compliance(j_s, s[compliance_input(obj.name)])
                 env_blocks.append((task_rows, c_f[task_coord_idx, task_coord_idx]))
         a = ca.vertcat(*a_rows)

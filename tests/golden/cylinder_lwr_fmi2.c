@@ -314,7 +314,6 @@ static void cylinder_lwr_defaults(cylinder_lwr_fmu *s) {
     s->in.y_d[1] = 1.57079632679;
     s->in.y_d[2] = -0.44937990263;
     s->in.y_d[3] = 3.14318530718;
-    s->in.y_d[4] = -7.37576679356e-37;
     s->in.y_d[5] = -1.57079632679;
     memset(&s->out, 0, sizeof s->out);
     s->time = 0;

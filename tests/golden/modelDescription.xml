@@ -261,7 +261,7 @@
       causality="input"
       variability="continuous"
       description="desired outputs: cyl.beta">
-      <Real start="-7.37576679356e-37" unit="rad"/>
+      <Real start="0" unit="rad"/>
     </ScalarVariable>
     <!-- 20 -->
     <ScalarVariable
