@@ -52,10 +52,12 @@ def rotation_angle(r_e: ca.SX) -> ca.SX:
 
 
 def closure_residual(t_vkc: ca.SX, t_rob: ca.SX) -> ca.SX:
-    """sqrt(‖p_e‖² + θ²) [m|rad]: the whole SE(3) closure error, the rotation as an angle."""
-    p_e, r_e = _error_parts(t_vkc, t_rob)
+    """sqrt(‖p_e‖² + θ²) [m|rad]: the whole SE(3) closure error, the rotation as an angle.
+    ‖p_e‖ is taken before the rotation into o2, which keeps it (9 products fewer)."""
+    r_e = ca.mtimes(se3.rotation(t_vkc).T, se3.rotation(t_rob))
     theta = rotation_angle(r_e)
-    return ca.sqrt(ca.sumsqr(p_e) + theta * theta)
+    d = se3.translation(t_rob) - se3.translation(t_vkc)
+    return ca.sqrt(ca.sumsqr(d) + theta * theta)
 
 
 def log_error(t_vkc: ca.SX, t_rob: ca.SX) -> ca.SX:
@@ -85,9 +87,9 @@ def log_error(t_vkc: ca.SX, t_rob: ca.SX) -> ca.SX:
     return ca.vertcat(p_e, w)
 
 
-# The Newton steps after the first move each rotation coordinate by at most this much [rad]:
-# within it the series of :func:`_small_angle` are exact to rounding (their first omitted terms
-# are δ⁹/9! < 6e-18 and δ¹⁰/10! < 3e-20).
+# The Newton steps after the first move each rotation coordinate by at most this much [rad],
+# where the series of :func:`_small_angle` are within 2e-13 (at 1 kHz such a step is 4e-9 rad
+# with the joints at their velocity limits, where they are exact to rounding).
 SERIES_STEP = 0.05
 
 
@@ -102,10 +104,13 @@ class Closure(NamedTuple):
 
 
 def _small_angle(d: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(cos d, sin d) for |d| ≤ SERIES_STEP, by their Taylor series to degree 8 and 7."""
+    """(cos d, sin d) for |d| ≤ SERIES_STEP by their Taylor series to degree 6 and 5: exact
+    to rounding for |d| ≤ 3e-3 (the first omitted terms d⁸/8! and d⁷/7! below 2e-22, far below
+    an ulp of 1), and within 1e-15 and 2e-13 at the limit, where a step is far from converged
+    and only has to be far inside the closure tolerance (1e-6)."""
     d2 = d * d
-    cos_d = 1 + d2 * (-1 / 2 + d2 * (1 / 24 + d2 * (-1 / 720 + d2 * (1 / 40320))))
-    sin_d = d * (1 + d2 * (-1 / 6 + d2 * (1 / 120 + d2 * (-1 / 5040))))
+    cos_d = 1 + d2 * (-1 / 2 + d2 * (1 / 24 + d2 * (-1 / 720)))
+    sin_d = d * (1 + d2 * (-1 / 6 + d2 * (1 / 120)))
     return cos_d, sin_d
 
 

@@ -14,13 +14,19 @@ ULP1 = np.spacing(1.0)
 
 
 def test_small_angle_series_are_libm_to_rounding() -> None:
+    """Exact to rounding up to 3e-3 rad (4e-9 rad: a later step at the velocity limits),
+    within 2e-13 up to the limit SERIES_STEP."""
     d = ca.SX.sym("d")
     f = ca.Function("f", [d], list(_small_angle(d)))
-    grid = np.concatenate([np.linspace(-SERIES_STEP, SERIES_STEP, 4001), [1e-300, -1e-9, 0.0]])
-    for x in grid:
-        c, s = (float(v) for v in f(x))
-        assert abs(c - np.cos(x)) <= ULP1, x
-        assert abs(s - np.sin(x)) <= np.spacing(abs(np.sin(x))) + 1e-300, x
+    for grid, tol in (
+        (np.linspace(-3e-3, 3e-3, 2001), 0.0),
+        (np.linspace(-0.05, 0.05, 2001), 2e-13),
+    ):
+        for x in np.concatenate([grid, [1e-300, -4e-9, 0.0]]):
+            c, s = (float(v) for v in f(x))
+            assert abs(c - np.cos(x)) <= max(tol, ULP1), x
+            assert abs(s - np.sin(x)) <= max(tol, np.spacing(abs(np.sin(x))) + 1e-300), x
+    assert SERIES_STEP == 0.05
 
 
 def _closure(model: itasc_spec.Model) -> tuple[ca.Function, list[str]]:
@@ -52,8 +58,9 @@ def test_closure_trig_and_residual_are_those_of_chi_f() -> None:
             exact = ref.solve_closure(problem, 0, q, chi0)
             guess = exact + rng.uniform(-spread, spread, 6)
             chi, residual, cos, sin = (np.asarray(v).ravel() for v in f(q, guess))
-            np.testing.assert_allclose(cos, np.cos(chi[rot]), rtol=0, atol=8 * ULP1)
-            np.testing.assert_allclose(sin, np.sin(chi[rot]), rtol=0, atol=8 * ULP1)
+            atol = 8 * ULP1 if spread <= 3e-2 else 1e-12  # a later step beyond 3e-3 rad: 2e-13
+            np.testing.assert_allclose(cos, np.cos(chi[rot]), rtol=0, atol=atol)
+            np.testing.assert_allclose(sin, np.sin(chi[rot]), rtol=0, atol=atol)
             t_rob = ref.task_T_rob(problem, 0, q)
             want = ref.closure_residual(problem.tasks[0].primitives, chi, t_rob)
             assert abs(residual[0] - want) <= 1e-12 + 1e-9 * want, (spread, residual, want)
