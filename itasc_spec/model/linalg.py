@@ -25,41 +25,72 @@ def _cofactors(a: ca.SX) -> ca.SX:
     return cof
 
 
+def _minors4(a: ca.SX) -> tuple[list[ca.SX], list[ca.SX]]:
+    """The 2×2 minors of a 4×4 block's top two rows (s) and bottom two rows (c), columns
+    (0,1), (0,2), (0,3), (1,2), (1,3), (2,3)."""
+    pairs = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+    s = [a[0, i] * a[1, j] - a[0, j] * a[1, i] for i, j in pairs]
+    c = [a[2, i] * a[3, j] - a[2, j] * a[3, i] for i, j in pairs]
+    return s, c
+
+
+def _adjugate4(a: ca.SX) -> ca.SX:
+    """adj(a) of a 4×4 block from its 2×2 minors (Laplace expansion along two rows)."""
+    s, c = _minors4(a)
+    adj = ca.SX.zeros(4, 4)
+    for r, (x, y, z, cs) in enumerate([(1, 2, 3, (5, 4, 3)), (0, 2, 3, (5, 2, 1)),
+                                      (0, 1, 3, (4, 2, 0)), (0, 1, 2, (3, 1, 0))]):  # fmt: skip
+        sign = 1 if r % 2 == 0 else -1
+        m0, m1, m2 = cs
+        # column r of a removed: rows 0/1 pair with c's minors, rows 2/3 with s's
+        adj[r, 0] = sign * (a[1, x] * c[m0] - a[1, y] * c[m1] + a[1, z] * c[m2])
+        adj[r, 1] = -sign * (a[0, x] * c[m0] - a[0, y] * c[m1] + a[0, z] * c[m2])
+        adj[r, 2] = sign * (a[3, x] * s[m0] - a[3, y] * s[m1] + a[3, z] * s[m2])
+        adj[r, 3] = -sign * (a[2, x] * s[m0] - a[2, y] * s[m1] + a[2, z] * s[m2])
+    return adj
+
+
 def _det_small(a: ca.SX) -> ca.SX:
-    """det of a 1×1, 2×2 or 3×3 block, as :func:`_inverse_small` computes it."""
+    """det of a 1×1 … 4×4 block, as :func:`_inverse_small` computes it."""
     n = a.shape[0]
     if n == 1:
         return a[0, 0]
     if n == 2:
         return a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+    if n == 4:
+        s, c = _minors4(a)
+        return s[0] * c[5] - s[1] * c[4] + s[2] * c[3] + s[3] * c[2] - s[4] * c[1] + s[5] * c[0]
     cof = _cofactors(a)
     return a[0, 0] * cof[0, 0] + a[0, 1] * cof[0, 1] + a[0, 2] * cof[0, 2]
 
 
-def _inverse_small(a: ca.SX) -> ca.SX:
-    """Closed-form inverse (adjugate / determinant) of a 1×1, 2×2 or 3×3 block."""
+def _adjugate(a: ca.SX) -> ca.SX:
+    """adj(a) of a 2×2 … 4×4 block."""
     n = a.shape[0]
-    if n == 1:
-        return 1.0 / a
     if n == 2:
-        adj = ca.vertcat(ca.horzcat(a[1, 1], -a[0, 1]), ca.horzcat(-a[1, 0], a[0, 0]))
-        return adj / _det_small(a)
-    return _cofactors(a).T / _det_small(a)
+        return ca.vertcat(ca.horzcat(a[1, 1], -a[0, 1]), ca.horzcat(-a[1, 0], a[0, 0]))
+    if n == 4:
+        return _adjugate4(a)
+    return _cofactors(a).T
+
+
+def _inverse_small(a: ca.SX) -> ca.SX:
+    """Closed-form inverse (adjugate / determinant) of a 1×1 … 4×4 block."""
+    if a.shape[0] == 1:
+        return 1.0 / a
+    return _adjugate(a) / _det_small(a)
 
 
 def _solve_block(a: ca.SX, b: ca.SX) -> ca.SX:
     n = a.shape[0]
-    if n > 3:
+    if n > 4:
         return ca.solve(a, b)
     if b.shape[1] >= n:  # the inverse once, then multiplied: n² divisions
         return ca.mtimes(_inverse_small(a), b)
     # fewer right-hand sides than rows: adj(a) b / det(a), n divisions per column
     if n == 1:
         return b / a[0, 0]
-    if n == 2:
-        adj = ca.vertcat(ca.horzcat(a[1, 1], -a[0, 1]), ca.horzcat(-a[1, 0], a[0, 0]))
-        return ca.mtimes(adj, b) / _det_small(a)
-    return ca.mtimes(_cofactors(a).T, b) / _det_small(a)
+    return ca.mtimes(_adjugate(a), b) / _det_small(a)
 
 
 def _block_form(
@@ -159,7 +190,7 @@ def determinant_magnitude(a: ca.SX) -> ca.SX:
     det = ca.SX(1)
     for r0, r1, c0, c1 in blocks:
         block = p[r0:r1, c0:c1]
-        det = det * (_det_small(block) if r1 - r0 <= 3 else ca.det(block))
+        det = det * (_det_small(block) if r1 - r0 <= 4 else ca.det(block))
     return ca.fabs(det)
 
 
