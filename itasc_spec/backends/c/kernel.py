@@ -10,6 +10,7 @@ passed through.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from dataclasses import dataclass
 
@@ -26,9 +27,12 @@ class KernelError(GeneratorError):
 
 # CasADi's scalar helpers that an SX Function may call, written out where they are called as
 # the same operations (so the compiler sees them inline; a call would also clobber every live
-# floating-point register): x*x, the math functions, and sign's comparisons. Their operands are
-# work variables or literals, never expressions.
+# floating-point register): x*x, the math functions, sign's comparisons, and fmax and fmin as
+# the macros ITASC_FMAX and ITASC_FMIN (MIN_MAX_MACROS: x86's libm has calls for them, ARM's
+# FPUs instructions). Their operands are work variables or literals, never expressions.
 _OPERAND = r"(a\d+|[-+]?[\d.]+(?:[eE][-+]?\d+)?)"
+
+
 _AUX: dict[str, tuple[re.Pattern[str], str]] = {
     "casadi_sq": (re.compile(rf"\bcasadi_sq\({_OPERAND}\)"), r"(\1*\1)"),
     "casadi_fabs": (re.compile(rf"\bcasadi_fabs\({_OPERAND}\)"), r"fabs(\1)"),
@@ -36,9 +40,35 @@ _AUX: dict[str, tuple[re.Pattern[str], str]] = {
         re.compile(rf"\bcasadi_sign\({_OPERAND}\)"),
         r"(\1<0.0?-1.0:(\1>0.0?1.0:\1))",
     ),
-    "casadi_fmax": (re.compile(rf"\bcasadi_fmax\({_OPERAND},{_OPERAND}\)"), r"fmax(\1,\2)"),
-    "casadi_fmin": (re.compile(rf"\bcasadi_fmin\({_OPERAND},{_OPERAND}\)"), r"fmin(\1,\2)"),
+    "casadi_fmax": (re.compile(rf"\bcasadi_fmax\({_OPERAND},{_OPERAND}\)"), r"ITASC_FMAX(\1,\2)"),
+    "casadi_fmin": (re.compile(rf"\bcasadi_fmin\({_OPERAND},{_OPERAND}\)"), r"ITASC_FMIN(\1,\2)"),
 }
+# The definitions NAME.c gives ITASC_FMAX and ITASC_FMIN (ITASC_FMAXF, ITASC_FMINF in float):
+# on ARM and AArch64 the C functions, which the compiler emits as one instruction where the FPU
+# has it (vmaxnm, fmaxnm); elsewhere a conditional with glibc's result, x if x >= y (x <= y)
+# or y is NaN, else y (the CasADi Function's values bit for bit), where x86 would call libm.
+MIN_MAX_MACROS = """\
+/* the kernels' fmax and fmin: on ARM the C functions (one instruction where the FPU has it),
+ * elsewhere glibc's result without a call (x if x >= y, resp. x <= y, or y is NaN; else y) */
+#ifndef ITASC_FMAX{f}
+#if defined(__arm__) || defined(__aarch64__)
+#define ITASC_FMAX{f}(x, y) fmax{f_lower}(x, y)
+#define ITASC_FMIN{f}(x, y) fmin{f_lower}(x, y)
+#else
+#define ITASC_FMAX{f}(x, y) ((x) >= (y) || (y) != (y) ? (x) : (y))
+#define ITASC_FMIN{f}(x, y) ((x) <= (y) || (y) != (y) ? (x) : (y))
+#endif
+#endif
+"""
+
+
+def min_max_macros(real: str) -> str:
+    """The C definitions of the kernel's fmax and fmin macros for numbers of type ``real``
+    (at the head of every kernel's source; defined once per translation unit)."""
+    f = "F" if real == "float" else ""
+    return MIN_MAX_MACROS.format(f=f, f_lower=f.lower())
+
+
 # What a kernel body may name besides its locals aNNN, arg, res, iw and w.
 _MATH = {
     "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh",
@@ -114,7 +144,8 @@ def generate_kernel(
         raise KernelError(f"unknown real type {real!r}")
     f = dense(f)
     if piece_size <= 0 or f.n_instructions() <= 1.5 * piece_size:
-        return _single(f, prefix, real)
+        one = _single(f, prefix, real)
+        return dataclasses.replace(one, source=min_max_macros(real) + one.source)
     split = partition(f, piece_size)
     pieces = [_single(pc.function, f"{prefix}_k{k}", real) for k, pc in enumerate(split.pieces)]
     macro = part_macro(prefix)
@@ -140,7 +171,7 @@ def generate_kernel(
     )
     return Kernel(
         fn,
-        "\n".join([*sources, dispatcher]),
+        "\n".join([min_max_macros(real), *sources, dispatcher]),
         f.n_in(),
         f.n_out(),
         max(code.sz_iw for code in pieces),
@@ -171,6 +202,7 @@ def to_float(body: str) -> str:
     ``float`` locals, float literals (``2.5e-01f``) and the float functions (``sinf``)."""
     body = re.sub(r"\bdouble\b", "float", body)
     body = _LITERAL.sub(_float_literal, body)
+    body = re.sub(r"\b(ITASC_FM(?:AX|IN))\(", r"\1F(", body)
     return _CALL.sub(r"\1f(", body)
 
 
@@ -236,7 +268,8 @@ def _signature(f: ca.Function) -> str:
 
 def _check_body(body: str, real: str = "double") -> None:
     math = {f"{n}f" for n in _MATH} if real == "float" else _MATH
-    allowed = math | _KEYWORDS | {"arg", "res", "iw", "w", "mem"}
+    macros = {"ITASC_FMAXF", "ITASC_FMINF"} if real == "float" else {"ITASC_FMAX", "ITASC_FMIN"}
+    allowed = math | macros | _KEYWORDS | {"arg", "res", "iw", "w", "mem"}
     names = set(re.findall(r"\b[A-Za-z_]\w*", _ANY_LITERAL.sub("0", body)))
     unknown = sorted(n for n in names if n not in allowed and not re.fullmatch(r"a\d+", n))
     if unknown:
