@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import casadi as ca
@@ -88,23 +87,10 @@ def log_error(t_vkc: ca.SX, t_rob: ca.SX) -> ca.SX:
     return ca.vertcat(p_e, w)
 
 
-@dataclass(frozen=True)
-class Series:
-    """How far a Newton step may move a rotation coordinate [rad] and the degrees of the
-    Taylor series of cos and sin of that move (:func:`_small_angle`)."""
-
-    limit: float
-    cos_degree: int
-    sin_degree: int
-
-
-# The first step: within 1e-11 at its limit, exact to rounding up to 0.05 rad (the first
-# omitted terms d¹⁰/10! and d⁹/9! below 1e-17); at 1 kHz it moves by at most ~1e-2 rad with the
-# joints at ten times their velocity limits.
-FIRST_STEP = Series(0.25, 8, 7)
-# The later steps: within 2e-13 at their limit, exact to rounding up to 3e-3 rad; at 1 kHz
-# they move by the first step's error squared, 4e-9 rad at the velocity limits.
-LATER_STEP = Series(0.05, 6, 5)
+# The Newton steps after the first move each rotation coordinate by at most this much [rad],
+# where the series of :func:`_small_angle` are within 2e-13 (at 1 kHz such a step is 4e-9 rad
+# with the joints at their velocity limits, where they are exact to rounding).
+SERIES_STEP = 0.05
 
 
 class Closure(NamedTuple):
@@ -117,29 +103,24 @@ class Closure(NamedTuple):
     trig: list[tuple[ca.SX, ca.SX] | None]  # (cos, sin) of χ_f's rotation coordinates
 
 
-def _small_angle(d: ca.SX, series: Series) -> tuple[ca.SX, ca.SX]:
-    """(cos d, sin d) for |d| ≤ series.limit by their Taylor series (Horner in d²)."""
+def _small_angle(d: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(cos d, sin d) for |d| ≤ SERIES_STEP by their Taylor series to degree 6 and 5: exact
+    to rounding for |d| ≤ 3e-3 (the first omitted terms d⁸/8! and d⁷/7! below 2e-22, far below
+    an ulp of 1), and within 1e-15 and 2e-13 at the limit, where a step is far from converged
+    and only has to be far inside the closure tolerance (1e-6)."""
     d2 = d * d
-    cos_d: ca.SX | float = 0.0
-    for k in range(series.cos_degree // 2, -1, -1):
-        cos_d = (-1) ** k / math.factorial(2 * k) + (
-            d2 * cos_d if k < series.cos_degree // 2 else 0
-        )
-    sin_d: ca.SX | float = 0.0
-    for k in range(series.sin_degree // 2, -1, -1):
-        sin_d = (-1) ** k / math.factorial(2 * k + 1) + (
-            d2 * sin_d if k < series.sin_degree // 2 else 0
-        )
-    return ca.SX(cos_d), d * sin_d
+    cos_d = 1 + d2 * (-1 / 2 + d2 * (1 / 24 + d2 * (-1 / 720)))
+    sin_d = d * (1 + d2 * (-1 / 6 + d2 * (1 / 120)))
+    return cos_d, sin_d
 
 
 def _advance(
+    prims: Sequence[PrimitiveType],
     chi: ca.SX,
     trig: list[tuple[ca.SX, ca.SX] | None],
     step: ca.SX,
-    series: Series,
 ) -> tuple[ca.SX, list[tuple[ca.SX, ca.SX] | None]]:
-    """χ + step, each rotation coordinate's step limited to ±series.limit, and the new (cos,
+    """χ + step, each rotation coordinate's step limited to ±SERIES_STEP, and the new (cos,
     sin) from the old by angle addition: no sin/cos of χ itself."""
     coords: list[ca.SX] = []
     new_trig: list[tuple[ca.SX, ca.SX] | None] = []
@@ -148,8 +129,8 @@ def _advance(
             coords.append(chi[i] + step[i])
             new_trig.append(None)
             continue
-        d = ca.fmin(ca.fmax(step[i], -series.limit), series.limit)
-        (c, s), (cd, sd) = old, _small_angle(d, series)
+        d = ca.fmin(ca.fmax(step[i], -SERIES_STEP), SERIES_STEP)
+        (c, s), (cd, sd) = old, _small_angle(d)
         coords.append(chi[i] + d)
         new_trig.append((c * cd - s * sd, s * cd + c * sd))
     return ca.vertcat(*coords), new_trig
@@ -160,20 +141,23 @@ def close_loop(
 ) -> Closure:
     """χ ← χ + J_vkc(χ)⁻¹ e(χ), ``iterations`` times (e: :func:`pose_error`).
 
-    sin and cos are taken of the warm start only: each step moves a rotation coordinate by at
-    most FIRST_STEP.limit (the first) or LATER_STEP.limit (the others; at 1 kHz the first
-    moves by about the loop's motion in one period, the later ones by its square), the new
-    sine and cosine by angle addition from the last ones with the move's series. A step so
-    limited has not converged, and the residual, of the χ actually reached, says so. Returns
-    χ_f, J_vkc, the residual (:func:`closure_residual`), T_vkc and the rotations' (cos, sin),
-    all at χ_f.
+    The first step is taken in full, with sin and cos of the new χ; every later one moves a
+    rotation coordinate by at most SERIES_STEP (at 1 kHz they move by the first step's error
+    squared: 4e-9 rad with the joints at their velocity limits), its sine and cosine by angle
+    addition from the last ones. A step so limited has not converged, and the residual, of the
+    χ actually reached, says so. Returns χ_f, J_vkc, the residual (:func:`closure_residual`),
+    T_vkc and the rotations' (cos, sin), all at χ_f.
     """
     chi = chi_guess
     trig = exact_trig(prims, chi)
     t_vkc, jac = vkc_pose_and_jacobian(prims, chi, trig)
     for k in range(iterations):
         step = solve(jac, pose_error(t_vkc, t_rob))
-        chi, trig = _advance(chi, trig, step, FIRST_STEP if k == 0 else LATER_STEP)
+        if k == 0:
+            chi = chi + step
+            trig = exact_trig(prims, chi)
+        else:
+            chi, trig = _advance(prims, chi, trig, step)
         t_vkc, jac = vkc_pose_and_jacobian(prims, chi, trig)
     residual = closure_residual(t_vkc, t_rob)
     return Closure(chi, jac, residual, t_vkc, trig)

@@ -4,30 +4,29 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-import pytest
 
 import itasc_spec
-from itasc_spec.model.closure import FIRST_STEP, LATER_STEP, Series, _small_angle, close_loop
+from itasc_spec.model.closure import SERIES_STEP, _small_angle, close_loop
 from reference import numpy_controller as ref
 from tests.conftest import CYLINDER_SPEC, ref_problem
 
 ULP1 = np.spacing(1.0)
 
 
-@pytest.mark.parametrize(
-    ("series", "exact_up_to", "bound"), [(FIRST_STEP, 0.05, 1.1e-11), (LATER_STEP, 3e-3, 2e-13)]
-)
-def test_small_angle_series_against_libm(series: Series, exact_up_to: float, bound: float) -> None:
-    """Exact to rounding up to ``exact_up_to`` (beyond what a step moves at 1 kHz with the
-    joints at ten times their velocity limits), within ``bound`` up to the step's limit."""
+def test_small_angle_series_are_libm_to_rounding() -> None:
+    """Exact to rounding up to 3e-3 rad (4e-9 rad: a later step at the velocity limits),
+    within 2e-13 up to the limit SERIES_STEP."""
     d = ca.SX.sym("d")
-    f = ca.Function("f", [d], list(_small_angle(d, series)))
-    exact = np.linspace(-exact_up_to, exact_up_to, 2001)
-    for grid, tol in ((exact, 0.0), (np.linspace(-series.limit, series.limit, 2001), bound)):
+    f = ca.Function("f", [d], list(_small_angle(d)))
+    for grid, tol in (
+        (np.linspace(-3e-3, 3e-3, 2001), 0.0),
+        (np.linspace(-0.05, 0.05, 2001), 2e-13),
+    ):
         for x in np.concatenate([grid, [1e-300, -4e-9, 0.0]]):
             c, s = (float(v) for v in f(x))
             assert abs(c - np.cos(x)) <= max(tol, ULP1), x
             assert abs(s - np.sin(x)) <= max(tol, np.spacing(abs(np.sin(x))) + 1e-300), x
+    assert SERIES_STEP == 0.05
 
 
 def _closure(model: itasc_spec.Model) -> tuple[ca.Function, list[str]]:
@@ -43,9 +42,8 @@ def _closure(model: itasc_spec.Model) -> tuple[ca.Function, list[str]]:
 
 def test_closure_trig_and_residual_are_those_of_chi_f() -> None:
     """At random configurations and warm starts from rounding to 0.3 rad off: the cosines and
-    sines the closure carries are those of χ_f, and its residual is χ_f's own (the
-    NumPy/Pinocchio reference at the returned χ_f), to rounding up to 3e-2 rad off and within
-    1e-10 (far inside the closure tolerance, 1e-6) beyond, also when a step was limited."""
+    sines the closure carries are those of χ_f to rounding, and its residual is χ_f's own (the
+    NumPy/Pinocchio reference at the returned χ_f), also when a later step was limited."""
     model = itasc_spec.load(CYLINDER_SPEC)
     problem = ref_problem(model)
     f, prims = _closure(model)
@@ -60,12 +58,12 @@ def test_closure_trig_and_residual_are_those_of_chi_f() -> None:
             exact = ref.solve_closure(problem, 0, q, chi0)
             guess = exact + rng.uniform(-spread, spread, 6)
             chi, residual, cos, sin = (np.asarray(v).ravel() for v in f(q, guess))
-            atol = 8 * ULP1 if spread <= 3e-2 else 1e-10  # beyond the exact ranges: 1e-11
+            atol = 8 * ULP1 if spread <= 3e-2 else 1e-12  # a later step beyond 3e-3 rad: 2e-13
             np.testing.assert_allclose(cos, np.cos(chi[rot]), rtol=0, atol=atol)
             np.testing.assert_allclose(sin, np.sin(chi[rot]), rtol=0, atol=atol)
             t_rob = ref.task_T_rob(problem, 0, q)
             want = ref.closure_residual(problem.tasks[0].primitives, chi, t_rob)
-            assert abs(residual[0] - want) <= atol + 1e-9 * want, (spread, residual, want)
+            assert abs(residual[0] - want) <= 1e-12 + 1e-9 * want, (spread, residual, want)
             if spread <= 3e-2:
                 assert residual[0] <= 1e-10, (spread, residual)
             limited += residual[0] > 1e-6
