@@ -50,6 +50,7 @@ class Rig:
     worst: dict[str, float] = field(default_factory=dict)
     held: int = 0
     steps: int = 0
+    too_fast: int = 0  # steps with a finite result beyond the implausible bound
 
 
 def open_all(model: Model, root: Path) -> dict[str, Controller]:
@@ -144,6 +145,8 @@ class Sequence:
         for bit in Status:
             if bit and bit in status:
                 rig.counts[bit] = rig.counts.get(bit, 0) + 1
+        if Status.IMPLAUSIBLE_RESULT in status and Status.NONFINITE_RESULT not in status:
+            rig.too_fast += 1
         if status & HOLDS:  # held: the previous command again, zero velocities
             rig.held += 1
             assert self.last_cmd is not None
@@ -237,7 +240,9 @@ def test_one_hostile_sequence_gives_the_same_status_and_outputs(
     wanted = ["NONFINITE_INPUT", "CLOSURE_NOT_CONVERGED", "NONFINITE_RESULT", "JOINT_LIMIT"]
     if rig.model.spec.solver.limits:  # the set-point jumps are slowed down: never too fast
         wanted += ["SATURATED", "TASK_SCALED"]
-        assert bits["VELOCITY_LIMIT"] == bits["IMPLAUSIBLE_RESULT"] == 0, bits
+        # (an infinite velocity, a non-finite result at r = 0 on 1e300 set-points, is beyond
+        # the implausible bound too: held as NONFINITE_RESULT and IMPLAUSIBLE_RESULT)
+        assert bits["VELOCITY_LIMIT"] == rig.too_fast == 0, (bits, rig.too_fast)
     else:  # today's controller: the jumps are too fast (a warning) or implausible (held)
         wanted += ["IMPLAUSIBLE_RESULT"]
         assert bits["SATURATED"] == bits["TASK_SCALED"] == 0, bits
