@@ -120,9 +120,9 @@ def _advance(
     trig: list[tuple[ca.SX, ca.SX] | None],
     step: ca.SX,
 ) -> tuple[ca.SX, list[tuple[ca.SX, ca.SX] | None]]:
-    """χ + step, each rotation coordinate's step limited to about ±SERIES_STEP (within an
-    ulp of the step; a non-finite step stays non-finite), and the new (cos, sin) from the old
-    by angle addition: no sin/cos of χ itself."""
+    """χ + step, each rotation coordinate's step limited to ±SERIES_STEP (to an ulp of the
+    step; a non-finite step stays non-finite), and the new (cos, sin) from the old by angle
+    addition: no sin/cos of χ itself."""
     coords: list[ca.SX] = []
     new_trig: list[tuple[ca.SX, ca.SX] | None] = []
     for i, old in enumerate(trig):
@@ -131,8 +131,10 @@ def _advance(
             new_trig.append(None)
             continue
         limited = ca.fmin(ca.fmax(step[i], -SERIES_STEP), SERIES_STEP)
-        # the step itself if within the limit (step − 0), about the limit if beyond, and NaN
-        # for a NaN or infinite step (which fmin and fmax alone would turn into ±SERIES_STEP)
+        # the step itself if within the limit (step − 0), the limit to an ulp of the step if
+        # beyond (at most 0.0625 rad, where the series are within 1e-12, for a step near 5e14;
+        # no move for a larger one), and NaN for a NaN or infinite step (which fmin and fmax
+        # alone would turn into ±SERIES_STEP)
         d = step[i] - (step[i] - limited)
         (c, s), (cd, sd) = old, _small_angle(d)
         coords.append(chi[i] + d)

@@ -6,7 +6,8 @@ import casadi as ca
 import numpy as np
 
 import itasc_spec
-from itasc_spec.model.closure import SERIES_STEP, _small_angle, close_loop
+from itasc_spec.model.closure import SERIES_STEP, _advance, _small_angle, close_loop
+from itasc_spec.spec.schema import PrimitiveType
 from reference import numpy_controller as ref
 from tests.conftest import CYLINDER_SPEC, ref_problem
 
@@ -68,3 +69,24 @@ def test_closure_trig_and_residual_are_those_of_chi_f() -> None:
                 assert residual[0] <= 1e-10, (spread, residual)
             limited += residual[0] > 1e-6
     assert limited > 0  # some warm starts 0.3 rad off are limited, and their residual says so
+
+
+def test_a_later_step_is_limited_and_a_non_finite_one_stays_non_finite() -> None:
+    prims = [PrimitiveType.ROT_Z]
+    chi, step = ca.SX.sym("chi"), ca.SX.sym("step")
+    new_chi, trig = _advance(prims, chi, [(ca.cos(chi), ca.sin(chi))], step)
+    f = ca.Function("f", [chi, step], [new_chi, *trig[0]])  # type: ignore[misc]
+    x = 0.7
+    for d in (0.0, -0.0, 1e-3, -0.05, 0.05):
+        moved, c, s = (float(v) for v in f(x, d))
+        assert moved == x + d  # within the limit: the step itself
+        tol = 4 * ULP1 if abs(d) <= 3e-3 else 2e-13
+        assert abs(c - np.cos(x + d)) <= tol and abs(s - np.sin(x + d)) <= tol
+    for d in (0.3, -7.0, 1e300):
+        moved, c, s = (float(v) for v in f(x, d))
+        if abs(d) < 1e3:  # limited (a step beyond 2^52 times the limit rounds to no move)
+            assert abs(abs(moved - x) - SERIES_STEP) <= 1e-15
+        assert abs(moved - x) <= SERIES_STEP + 1e-15  # and the trig is that of the χ reached
+        assert abs(c - np.cos(moved)) <= 1e-12 and abs(s - np.sin(moved)) <= 1e-12
+    for d in (np.nan, np.inf, -np.inf):
+        assert all(np.isnan(float(v)) for v in f(x, d)), d
