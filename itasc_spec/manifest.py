@@ -51,6 +51,8 @@ def _row_json(r: Row) -> dict[str, Any]:
         "conflict_weight": r.conflict_weight,
         "y_unit": r.y_unit,
         "tau_unit": r.tau_unit,
+        "travel": r.travel,
+        "range": None if r.range is None else list(r.range),
     }
 
 
@@ -65,6 +67,8 @@ def _row(d: Mapping[str, Any]) -> Row:
         kp=float(d["kp"]),
         conflict_weight=float(d["conflict_weight"]),
         linear=d["y_unit"] == "m",
+        travel=None if d.get("travel") is None else float(d["travel"]),
+        range=None if d.get("range") is None else (float(d["range"][0]), float(d["range"][1])),
     )
 
 
@@ -192,11 +196,13 @@ class Manifest:
         return self.sections.get("target")
 
     def joint_limits(self) -> JointLimits:
+        tau = self.signal("tau_ext").plausible
         return JointLimits.of(
             np.array([j.lower for j in self.joints]),
             np.array([j.upper for j in self.joints]),
             np.array([j.velocity for j in self.joints]),
             self.tolerances,
+            None if tau is None else np.array([hi for _, hi in tau]),
         )
 
     def __getitem__(self, key: str) -> Any:

@@ -126,8 +126,9 @@ class ControllerBase(ABC):
     def step_rules(self) -> StepRules:
         """The status and hold rules over this controller's outputs."""
         data = self.manifest
-        n_in = sum(s.size for s in data.step_inputs)
-        return StepRules(data.outputs, data.tolerances, data.joint_limits(), n_in)
+        return StepRules(
+            data.outputs, data.tolerances, data.joint_limits(), data.step_inputs, data.parameters
+        )
 
     @abstractmethod
     def evaluate(self, **inputs: Any) -> Mapping[str, np.ndarray]:

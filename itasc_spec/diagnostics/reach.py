@@ -2,7 +2,8 @@
 
 The arm's reach R is an upper bound on the distance from its root link to its tip: the sum of
 the lengths of the joint offsets along the chain (and the largest travel of each prismatic
-joint); L is the tool's offset. Lengths are in m, so a length of more than twice what it could
+joint: :func:`itasc_spec.model.plausibility.arm_reach`, from which the controller's set-point
+ranges follow too); L is the tool's offset. Lengths are in m, so a length of more than twice what it could
 plausibly be is most likely a unit slip (mm for m) or a typo:
 
 - a tool offset longer than 2 R;
@@ -15,27 +16,15 @@ plausibly be is most likely a unit slip (mm for m) or a typo:
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
 from itasc_spec.diagnostics.findings import Finding
-from itasc_spec.robots import read_urdf
+from itasc_spec.model.plausibility import REACH_FACTOR as FACTOR
+from itasc_spec.model.plausibility import arm_reach
 from itasc_spec.spec.schema import Spec
 
-FACTOR = 2.0  # how many times the plausible length a written one may be
-
-
-def arm_reach(spec: Spec) -> float:
-    """R [m]: the sum of the joint offsets from the root to the tip, prismatic travel included
-    (inf for a prismatic joint without limits)."""
-    chain = read_urdf(Path(spec.robot.urdf)).chain(spec.robot.tip)
-    reach = 0.0
-    for joint in chain:
-        reach += float(np.linalg.norm(joint.origin[:3, 3]))
-        if joint.kind == "prismatic":
-            reach += max(abs(joint.lower), abs(joint.upper))
-    return reach
+__all__ = ["FACTOR", "arm_reach", "check_reach"]
 
 
 def _finding(spec: Spec, key: str, message: str, limit: float) -> Finding:

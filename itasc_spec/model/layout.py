@@ -21,6 +21,8 @@ class Row:
     kp: float
     conflict_weight: float
     linear: bool  # translation / prismatic: y in m, τ in N; else rad and N·m
+    travel: float | None = None  # force search distance from y_d [m|rad] (None: none)
+    range: tuple[float, float] | None = None  # the spec's range of y_d [m|rad] (None: none)
 
     @property
     def name(self) -> str:
@@ -66,6 +68,8 @@ def rows_of(spec: Spec) -> tuple[Row, ...]:
                     out.kp,
                     out.conflict_weight,
                     linear,
+                    out.travel,
+                    out.range,
                 )
             )
     return tuple(rows)

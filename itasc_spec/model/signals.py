@@ -6,9 +6,10 @@ set-point, carried state, run-time parameter, output, diagnostic), its axes (``j
 unit and description, the controller state it carries (``q_cmd_next`` → ``q_cmd``, ``chi_f`` →
 the warm start ``chi_f_guess``, ``qdot_d`` → ``qdot_d_prev``), the range of values it may take,
 and how each element is labelled and measured. :data:`KINDS` lists them in the step Function's
-order. For one spec, :func:`signals` gives each a :class:`Signal`:
-its shape, and the label and :class:`~itasc_spec.model.units.Unit` of every element
-(column-major). The manifest carries these to every backend.
+order. For one spec, :func:`signals` gives each a :class:`Signal`: its shape, the label and
+:class:`~itasc_spec.model.units.Unit` of every element (column-major), and for a parameter its
+valid range, for a measured input or set-point its plausible range per element
+(:mod:`itasc_spec.model.plausibility`). The manifest carries these to every backend.
 
 To add an output: compute it in :mod:`itasc_spec.model.step` and add its :class:`Kind` here;
 the C structs, the FMU variables and the runtime's logs follow from the table.
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import enum
 import functools
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -25,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from itasc_spec.model.layout import Layout, compliant_objects
+from itasc_spec.model.plausibility import Bounds, input_bounds
 from itasc_spec.model.units import Unit
 from itasc_spec.ranges import Range, parameter_range
 from itasc_spec.spec.schema import Spec
@@ -126,6 +129,8 @@ KINDS: tuple[Kind, ...] = (
          "its direction so that every joint stays within its bounds", "1"),
     Kind("saturation", OUT, J, "1",
          "per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free", "1"),
+    Kind("ydot_cut", OUT, Y, "m/s|rad/s",
+         "output velocity the travel bounds took from the force branch (CONTACT_LOST)", "y/s"),
 )
 # fmt: on
 del M, S, ST, P, OUT, D, J, Y, F, T
@@ -184,6 +189,9 @@ class Signal:
     range: Range | None  # a parameter's valid range (itasc_spec.ranges); None: any finite value
     labels: tuple[str, ...]  # per element, column-major
     units: tuple[Unit | None, ...]  # per element, column-major
+    # a per-step input's plausible range, per element (lo, hi; ±inf: none), from the spec
+    # (itasc_spec.model.plausibility); None: checked through A by the status rules, or not at all
+    plausible: Bounds | None = None
 
     @property
     def size(self) -> int:
@@ -219,6 +227,9 @@ class Signal:
             "range": None if self.range is None else vars(self.range).copy(),
             "labels": list(self.labels),
             "units": [None if u is None else u.name for u in self.units],
+            "plausible": None
+            if self.plausible is None
+            else [[_end(lo), _end(hi)] for lo, hi in self.plausible],
         }
 
     @staticmethod
@@ -234,7 +245,18 @@ class Signal:
             range=None if data["range"] is None else Range(**data["range"]),
             labels=tuple(data["labels"]),
             units=tuple(None if u is None else _parse_unit(u) for u in data["units"]),
+            plausible=None
+            if data.get("plausible") is None
+            else tuple(
+                (-math.inf if lo is None else float(lo), math.inf if hi is None else float(hi))
+                for lo, hi in data["plausible"]
+            ),
         )
+
+
+def _end(x: float) -> float | None:
+    """An end of a range for JSON: null when there is none (±inf is not JSON)."""
+    return float(x) if math.isfinite(x) else None
 
 
 def flatten(value: Any, shape: tuple[int, int], name: str) -> np.ndarray:
@@ -262,7 +284,9 @@ def _parse_unit(name: str) -> Unit:
     return Unit.parse(name)
 
 
-def _signal(k: Kind, layout: Layout, fill: str = "") -> Signal:
+def _signal(
+    k: Kind, layout: Layout, fill: str = "", plausible: Bounds | None = None
+) -> Signal:
     name = k.name.format(fill) if fill else k.name
     dims = [layout.size(a) for a in k.axes]
     shape = (dims[0], dims[1]) if len(dims) == 2 else (dims[0], 1) if dims else (1, 1)
@@ -282,12 +306,14 @@ def _signal(k: Kind, layout: Layout, fill: str = "") -> Signal:
         range=parameter_range(name) if k.role is Role.PARAMETER else None,
         labels=tuple(labels),
         units=tuple(units),
+        plausible=plausible,
     )
 
 
 def signals(spec: Spec) -> tuple[tuple[Signal, ...], tuple[Signal, ...]]:
     """(inputs, outputs) of the step Function of ``spec``, in its order."""
     layout = Layout.of(spec)
+    bounds = input_bounds(spec)
     inputs: list[Signal] = []
     outputs: list[Signal] = []
     for k in KINDS:
@@ -296,7 +322,7 @@ def signals(spec: Spec) -> tuple[tuple[Signal, ...], tuple[Signal, ...]]:
         elif "{}" in k.name:
             inputs += [_signal(k, layout, obj) for obj in compliant_objects(spec)]
         else:
-            inputs.append(_signal(k, layout))
+            inputs.append(_signal(k, layout, plausible=bounds.get(k.name)))
     return tuple(inputs), tuple(outputs)
 
 

@@ -38,6 +38,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from itasc_spec.model import input_rules as rules
 from itasc_spec.model.signals import Signal, state_input
 
 
@@ -63,6 +64,10 @@ class Status(enum.IntFlag):
     TASK_SCALED = 512  # a taken step's task velocity is scaled down (task_scale < 1)
     IMPLAUSIBLE_RESULT = 1024  # a |qdot_d| beyond what any limit allows (held)
     NOT_INITIALISED = 2048  # step or set_params on a controller NAME_init did not accept
+    IMPLAUSIBLE_MEASUREMENT = 4096  # q or tau_ext beyond its plausible range (held)
+    IMPLAUSIBLE_SETPOINT = 8192  # y_d beyond its range, or tau_y_d beyond the joints' (held)
+    IMPLAUSIBLE_RATE = 16384  # y_d_dot or tau_y_d_dot beyond what the limits allow (held)
+    CONTACT_LOST = 32768  # a force output stopped by its travel bound (a warning)
 
 
 # A step with one of these bits is held (NAME_HOLDS in the header).
@@ -72,6 +77,10 @@ HOLDS = (
     | Status.NONFINITE_RESULT
     | Status.IMPLAUSIBLE_RESULT
     | Status.NOT_INITIALISED
+    | Status.INVALID_PARAMS
+    | Status.IMPLAUSIBLE_MEASUREMENT
+    | Status.IMPLAUSIBLE_SETPOINT
+    | Status.IMPLAUSIBLE_RATE
 )
 
 # What each bit means (NAME: the controller's macro prefix).
@@ -82,13 +91,21 @@ MEANINGS: dict[Status, str] = {
     Status.SINGULAR_JF: "a task's J_f is near-singular (Hadamard ratio < NAME_JF_RATIO_TOL)",
     Status.SINGULAR_A: "A is near rank-deficient (Hadamard ratio < NAME_A_RATIO_TOL)",
     Status.NONFINITE_RESULT: "the step gave NaN/Inf (held)",
-    Status.INVALID_PARAMS: "parameters refused: non-finite or out of range",
+    Status.INVALID_PARAMS: "parameters refused: non-finite or out of range (a step: held)",
     Status.VELOCITY_LIMIT: "a |qdot_d| above its joint's NAME_QDOT_MAX (the step is taken)",
     Status.JOINT_LIMIT: "a q_cmd outside NAME_Q_MIN .. NAME_Q_MAX (the step is taken)",
     Status.SATURATED: "a joint held at a bound of the joint limit handling (the step is taken)",
     Status.TASK_SCALED: "the task slowed down to stay within the joint limits (task_scale < 1)",
     Status.IMPLAUSIBLE_RESULT: "a |qdot_d| above NAME_QDOT_IMPLAUSIBLE (held)",
     Status.NOT_INITIALISED: "NAME_init has not accepted this controller (refused)",
+    Status.IMPLAUSIBLE_MEASUREMENT: "q or tau_ext outside NAME_Q_PLAUSIBLE_MIN .. _MAX or "
+    "NAME_TAU_EXT_PLAUSIBLE_MIN .. _MAX (held)",
+    Status.IMPLAUSIBLE_SETPOINT: "y_d outside NAME_Y_D_PLAUSIBLE_MIN .. _MAX, or joint torques "
+    "A^T tau_y_d beyond NAME_TAU_EXT_PLAUSIBLE_MAX (held)",
+    Status.IMPLAUSIBLE_RATE: "y_d_dot or C_y tau_y_d_dot beyond what NAME_QDOT_IMPLAUSIBLE "
+    "allows through A (held)",
+    Status.CONTACT_LOST: "a force output reached its travel bound: contact not found or lost "
+    "(the step is taken, the output holds its position)",
 }
 
 
@@ -166,42 +183,96 @@ JOINT_BOUNDS: tuple[JointBound, ...] = (
 
 
 @dataclass(frozen=True)
+class InputBound:
+    """``bit`` of a step whose per-step input ``signal`` has an element outside its plausible
+    range (:attr:`Signal.plausible <itasc_spec.model.signals.Signal.plausible>`; NaN is not
+    outside). Checked before the step is computed: it holds the step as a non-finite input
+    does (the kernel is not run)."""
+
+    bit: Status
+    signal: str
+
+
+@dataclass(frozen=True)
+class Demand:
+    """``bit`` of a computed step whose input ``signal`` demands more of the joints than is
+    plausible, seen through the outputs A (and ``through``, e.g. C_y):
+
+    - ``torque``: the joint torques Aᵀ x (virtual work: ẏ = A q̇) beyond the plausible
+      |tau_ext| of :class:`JointLimits` (``torque``);
+    - ``rate``: an output velocity |(M x)_i| (M: the identity, or the output ``through``) beyond
+      Σ_j |A_ij| q̇_implausible,j, the most the joints could give at ``implausible`` speeds.
+
+    NaN is not beyond (a NaN A already holds the step with NONFINITE_RESULT)."""
+
+    bit: Status
+    signal: str
+    kind: str  # "torque" or "rate"
+    through: str | None = None
+
+
+# checked before the step is computed, with the parameters' ranges (INVALID_PARAMS, itasc_spec.
+# ranges) and after the finiteness of the inputs: their bits hold the step, nothing computed
+INPUT_BOUNDS: tuple[InputBound, ...] = (
+    InputBound(Status.IMPLAUSIBLE_MEASUREMENT, "q"),
+    InputBound(Status.IMPLAUSIBLE_MEASUREMENT, "tau_ext"),
+    InputBound(Status.IMPLAUSIBLE_SETPOINT, "y_d"),
+)
+# checked on every computed step, with RESULT_BOUNDS: their bits hold the step
+DEMANDS: tuple[Demand, ...] = (
+    Demand(Status.IMPLAUSIBLE_SETPOINT, "tau_y_d", "torque"),
+    Demand(Status.IMPLAUSIBLE_RATE, "y_d_dot", "rate"),
+    Demand(Status.IMPLAUSIBLE_RATE, "tau_y_d_dot", "rate", "C_y"),
+)
+
+
+@dataclass(frozen=True)
 class Flag:
     """``bit`` of a taken step where an element of the output ``signal`` is not ``idle`` (the
-    limit handling's outputs: the saturation mask not 0, the task scaling not 1)."""
+    limit handling's outputs: the saturation mask not 0, the task scaling not 1; the travel
+    bound's velocity cut not 0)."""
 
     bit: Status
     signal: str
     idle: float
 
 
-# checked on a taken step: what the joint limit handling did (model/sns.py)
+# checked on a taken step, with JOINT_BOUNDS: warnings; what the joint limit handling did
+# (model/sns.py), a force output stopped by its travel bound (model/control.py)
 FLAGS: tuple[Flag, ...] = (
     Flag(Status.SATURATED, "saturation", 0.0),
     Flag(Status.TASK_SCALED, "task_scale", 1.0),
+    Flag(Status.CONTACT_LOST, "ydot_cut", 0.0),
 )
 
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Per joint: position limits and velocity limit (±inf: none), and the |qdot_d| beyond
+    """Per joint: position limits and velocity limit (±inf: none), the |qdot_d| beyond
     which a step is implausible (Tolerances.implausible_factor × the velocity limit, or
-    implausible_qdot for a joint without one)."""
+    implausible_qdot for a joint without one), and the |torque| beyond which one is (the
+    plausible range of tau_ext: :mod:`itasc_spec.model.plausibility`; inf: none)."""
 
     lower: np.ndarray
     upper: np.ndarray
     velocity: np.ndarray
     implausible: np.ndarray
+    torque: np.ndarray | None = None
 
     @staticmethod
     def of(
-        lower: np.ndarray, upper: np.ndarray, velocity: np.ndarray, tolerances: Tolerances
+        lower: np.ndarray,
+        upper: np.ndarray,
+        velocity: np.ndarray,
+        tolerances: Tolerances,
+        torque: np.ndarray | None = None,
     ) -> JointLimits:
         v = np.asarray(velocity, dtype=float)
         implausible = np.where(
             np.isfinite(v), tolerances.implausible_factor * v, tolerances.implausible_qdot
         )
-        return JointLimits(np.asarray(lower), np.asarray(upper), v, implausible)
+        tau = np.full(v.shape, np.inf) if torque is None else np.asarray(torque, dtype=float)
+        return JointLimits(np.asarray(lower), np.asarray(upper), v, implausible, tau)
 
 
 def _fails(v: ca.SX, lo: np.ndarray, hi: np.ndarray, strict: bool) -> ca.SX:
@@ -235,17 +306,20 @@ class StepRules:
     """The rules above over one flat output vector: the step Function's outputs concatenated in
     their order, each column-major (as a CasADi buffer or a batch row holds them).
 
-    The checks are one SX expression (:attr:`function`: the flat outputs and step inputs → the
-    bits of ``NAME_check``, of :data:`RESULT_BOUNDS`, of :data:`JOINT_BOUNDS` and
-    ``NONFINITE_INPUT``), so that a controller evaluating the step in CasADi can append them to
-    its Function and get the status from the same evaluation (:meth:`status`)."""
+    The checks are one SX expression (:attr:`function`: the flat outputs, step inputs and
+    parameters → the bits of ``NAME_check``, of :data:`RESULT_BOUNDS` and :data:`DEMANDS`, of
+    :data:`JOINT_BOUNDS` and :data:`FLAGS`, and of the inputs: ``NONFINITE_INPUT`` alone, else
+    :data:`INPUT_BOUNDS` and the parameters' ranges), so that a controller evaluating the step
+    in CasADi can append them to its Function and get the status from the same evaluation
+    (:meth:`status`)."""
 
     def __init__(
         self,
         outputs: Sequence[Signal],
         tolerances: Tolerances,
         limits: JointLimits,
-        n_step_inputs: int = 0,
+        step_inputs: Sequence[Signal] = (),
+        parameters: Sequence[Signal] = (),
     ) -> None:
         self.slices: dict[str, slice] = {}
         at = 0
@@ -255,7 +329,13 @@ class StepRules:
         self.size = at
         big = float(np.finfo(float).max)  # ±inf fail the finiteness test, as NaN does
         out = ca.SX.sym("outputs", at)
-        step_in = ca.SX.sym("step_inputs", n_step_inputs)
+        n_in = sum(s.size for s in step_inputs)
+        step_in = ca.SX.sym("step_inputs", n_in)
+        params = ca.SX.sym("parameters", sum(s.size for s in parameters))
+        inputs, at = {}, 0
+        for s in step_inputs:
+            inputs[s.name] = (s, step_in[at : at + s.size])
+            at += s.size
 
         def part(name: str, bit: Status, lo: Any, hi: Any, strict: bool) -> ca.SX:
             sl = self.slices[name]
@@ -288,13 +368,35 @@ class StepRules:
             return int(f.bit) * acted
 
         held = sum((bound(b) for b in RESULT_BOUNDS), ca.SX(0))
+        held = held + rules.or_bits(self._demands(out, inputs, limits))
         warned = sum((bound(b) for b in JOINT_BOUNDS), ca.SX(0))
         warned = warned + sum((flag(f) for f in FLAGS), ca.SX(0))
-        n = n_step_inputs
-        bad_in = _fails(step_in, np.full(n, -big), np.full(n, big), True) if n else ca.SX(0)
-        bits = ca.vertcat(check, held, warned, int(Status.NONFINITE_INPUT) * bad_in)
-        #: (flat outputs, flat step inputs) → (check, held, warned, input) bits
-        self.function = ca.Function("status_bits", [out, step_in], [bits], {"cse": True})
+        bad_in = _fails(step_in, np.full(n_in, -big), np.full(n_in, big), True) if n_in else 0
+        implausible: dict[int, list[ca.SX]] = {}
+        for ib in INPUT_BOUNDS:
+            if ib.signal in inputs and (sig := inputs[ib.signal][0]).plausible is not None:
+                lo, hi = zip(*sig.plausible, strict=True)
+                implausible.setdefault(int(ib.bit), []).append(
+                    rules.outside(inputs[ib.signal][1], lo, hi)
+                )
+        at, period = 0, None
+        for p in parameters:
+            if p.name == "period":
+                period = params[at]
+            at += p.size
+        at = 0
+        for p in parameters:
+            if p.range is not None and period is not None:
+                implausible.setdefault(int(Status.INVALID_PARAMS), []).append(
+                    rules.refused(params[at : at + p.size], p.range, period)
+                )
+            at += p.size
+        bad = ca.if_else(bad_in, int(Status.NONFINITE_INPUT), rules.or_bits(implausible))
+        bits = ca.vertcat(check, held, warned, bad)
+        #: (flat outputs, flat step inputs, flat parameters) → (check, held, warned, input) bits
+        self.function = ca.Function(
+            "status_bits", [out, step_in, params], [bits], {"cse": True}
+        )
         self._warning_bits = 0
         for b in JOINT_BOUNDS:
             self._warning_bits |= int(b.bit)
@@ -309,10 +411,38 @@ class StepRules:
         self._zeroed = [self.slices[g] for g in GUARDED if g not in HELD_AT_STATE]
         self.limits = limits
 
+    def _demands(
+        self, out: ca.SX, inputs: Mapping[str, tuple[Signal, ca.SX]], limits: JointLimits
+    ) -> dict[int, list[ca.SX]]:
+        """Per bit the conditions of :data:`DEMANDS` (empty without A or the inputs)."""
+        conds: dict[int, list[ca.SX]] = {}
+        if "A" not in self.slices or not inputs:
+            return conds
+        a = out[self.slices["A"]]
+        n = limits.lower.size
+        m = a.shape[0] // max(n, 1)
+        reach = rules.reachable_rates(a, limits.implausible, m, n) if m and n else []
+        for d in DEMANDS:
+            if d.signal not in inputs or not m:
+                continue
+            x = inputs[d.signal][1]
+            if d.kind == "torque":
+                torque = limits.torque if limits.torque is not None else np.full(n, np.inf)
+                cond = rules.beyond(rules.joint_torques(a, x, m, n), [float(t) for t in torque])
+            else:
+                v = [x[i] for i in range(m)]
+                if d.through is not None:
+                    v = rules.times(out[self.slices[d.through]], x, m)
+                cond = rules.beyond(v, reach)
+            conds.setdefault(int(d.bit), []).append(cond)
+        return conds
+
     def check(self, out: np.ndarray) -> int:
         """The thresholds and the finiteness of the outputs (``NAME_check``): the status of the
         step ``NAME_init`` evaluates at the closed loop."""
-        return int(np.asarray(self.function(out, np.zeros(self.function.nnz_in(1))))[0, 0])
+        f = self.function
+        zeros = (np.zeros(f.nnz_in(1)), np.zeros(f.nnz_in(2)))
+        return int(np.asarray(f(out, *zeros))[0, 0])
 
     def status(self, bits: np.ndarray) -> tuple[int, bool, bool]:
         """(status, held, inputs bad) of a step from its :attr:`function` bits (rules 1-3):

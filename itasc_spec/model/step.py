@@ -13,7 +13,7 @@ from itasc_spec.errors import Location, SpecError, raise_errors
 from itasc_spec.model import numeric, se3
 from itasc_spec.model.closure import close_loop
 from itasc_spec.model.compliance import feature_compliance, joint_compliance, output_compliance
-from itasc_spec.model.control import control_law, solve_joint_velocity
+from itasc_spec.model.control import bounded_control_law, solve_joint_velocity
 from itasc_spec.model.forces import feature_forces, wrench_from_torques
 from itasc_spec.model.layout import Row, compliance_input, compliant_objects, rows_of
 from itasc_spec.model.limits import ROUNDING_GUARDS, joint_limits, joint_velocity_bounds
@@ -198,8 +198,9 @@ class Model:
                     c_y[ri, rj] = c_y[ri, rj] + block[bi, bj]
         y = ca.vertcat(*y_rows)
         tau_y = ca.vertcat(*tau_rows)
-        ydot = control_law(
-            s["w"], s["kp"], y, s["y_d"], s["y_d_dot"], c_y, tau_y, s["tau_y_d"], s["tau_y_d_dot"]
+        ydot, cut = bounded_control_law(
+            s["w"], s["kp"], y, s["y_d"], s["y_d_dot"], c_y, tau_y, s["tau_y_d"], s["tau_y_d_dot"],
+            [r.travel for r in self.rows],
         )
         a_full = ca.densify(a)
         a_w = a_full / ca.repmat(s["joint_weights"].T, a_full.shape[0], 1)
@@ -216,6 +217,8 @@ class Model:
             # how near singular J_f is, per task, and the rows of A (the status checks)
             "jf_ratio": ca.vertcat(*[column_ratio(j) for j in jacobians]),
             "a_ratio": hadamard_ratio(ca.mtimes(a_w, a_full.T)),
+            # the velocity the travel bounds took from eq. 25's force branch (CONTACT_LOST)
+            "ydot_cut": cut,
         }
 
     def step_function(self, real: str = "double") -> ca.Function:

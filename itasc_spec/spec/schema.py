@@ -112,6 +112,12 @@ class OutputSpec:
     kp: float  # [1/s]
     conflict_weight: float
     loc: Location
+    # the search distance of a force-controlled approach [m|rad]: the force branch of eq. 25
+    # moves y at most this far from y_d (None: no bound; docs/spec.md, CONTACT_LOST)
+    travel: float | None = None
+    # where the set-point y_d may lie [m|rad] (None: the range derived from the robot); a step
+    # whose y_d is outside is held (IMPLAUSIBLE_SETPOINT)
+    range: tuple[float, float] | None = None
 
     @property
     def name(self) -> str:

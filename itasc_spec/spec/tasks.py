@@ -18,6 +18,7 @@ from itasc_spec.spec.reader import (
     as_float,
     as_list,
     as_str,
+    as_vector,
     check_range,
 )
 from itasc_spec.spec.schema import (
@@ -34,7 +35,7 @@ PRIMS = ", ".join(p.value for p in PrimitiveType)
 TASK_KEYS = ("name", "o1", "o2", "vkc", "outputs", "warm_start", "description")
 LOOP_KEYS = ("o1", "o2", "vkc", "warm_start")  # a task with none of them is in joint space
 JOINT_TASK = "or none of o1, o2, vkc and warm_start for a joint-space task (joint outputs only)"
-OUTPUT_KEYS = ("coord", "joint", "mode", "weight", "kp", "conflict_weight")
+OUTPUT_KEYS = ("coord", "joint", "mode", "weight", "kp", "conflict_weight", "travel", "range")
 
 
 @dataclass
@@ -354,6 +355,31 @@ def _output(
     cw: float | None = 1.0
     if (cw_node := m.get("conflict_weight")) is not None:
         cw = errors.attempt(lambda: _conflict_weight(cw_node, f"{key}.conflict_weight"))
-    if target is None or mode is None or kp is None or cw is None:
+    travel: float | None = None
+    span: tuple[float, float] | None = None
+    refused = False
+    if (tnode := m.get("travel")) is not None:
+        travel = errors.attempt(_travel, tnode, f"{key}.travel")
+        refused |= travel is None
+    if (rnode := m.get("range")) is not None:
+        span = errors.attempt(_span, rnode, f"{key}.range")
+        refused |= span is None
+    if target is None or mode is None or kp is None or cw is None or refused:
         return None
-    return OutputSpec(task, target[0], target[1], mode[0], mode[1], kp, cw, item.loc)
+    return OutputSpec(
+        task, target[0], target[1], mode[0], mode[1], kp, cw, item.loc, travel, span
+    )
+
+
+def _travel(node: Node, key: str) -> float:
+    """The search distance of a force output: one number > 0 [m|rad]."""
+    return as_broadcast(node, key, 1, True, "[m|rad], the search distance from y_d")[0]
+
+
+def _span(node: Node, key: str) -> tuple[float, float]:
+    """A set-point range ``[lo, hi]``, lo < hi [m|rad]."""
+    valid = "[lo, hi] with lo < hi [m|rad]: where y_d may lie"
+    lo, hi = as_vector(node, key, 2, valid)
+    if not lo < hi:
+        raise SpecError(node.loc, key, f"[{lo:g}, {hi:g}] is empty", valid)
+    return lo, hi

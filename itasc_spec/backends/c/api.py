@@ -25,10 +25,12 @@ from itasc_spec.errors import GeneratorError
 from itasc_spec.manifest import Manifest
 from itasc_spec.model.signals import Role, Signal
 from itasc_spec.model.status import (
+    DEMANDS,
     FLAGS,
     GUARDED,
     HELD_AT_STATE,
     HOLDS,
+    INPUT_BOUNDS,
     JOINT_BOUNDS,
     MEANINGS,
     RESULT_BOUNDS,
@@ -122,12 +124,37 @@ class Bound:
 
 @dataclass(frozen=True)
 class FlagCheck:
-    """A flag of ``NAME_step`` on a taken step: ``out->FIELD`` (per joint or scalar) is not
-    ``idle``: the limit handling acted."""
+    """A flag of ``NAME_step`` on a taken step: ``out->FIELD`` (per joint, per output or scalar) is not
+    ``idle``: the limit handling acted (or a travel bound cut the force branch)."""
 
     field: str
     scalar: bool
     idle: str  # C literal
+    size_expr: str  # its elements (a per-joint flag is checked in the joint loop)
+    bit: str
+
+
+@dataclass(frozen=True)
+class InputCheck:
+    """A per-step input's plausible range (``NAME_<MACRO>_MIN`` .. ``_MAX``, C literals per
+    element; ∓HUGE_VAL: none), checked by ``NAME_implausible_inputs`` before the kernel."""
+
+    field: str
+    size_expr: str
+    macro: str  # e.g. Q_PLAUSIBLE
+    bit: str
+    lo: tuple[str, ...]
+    hi: tuple[str, ...]
+    comment: str
+
+
+@dataclass(frozen=True)
+class DemandCheck:
+    """A :class:`~itasc_spec.model.status.Demand` as ``NAME_demands`` renders it."""
+
+    field: str  # the input
+    kind: str  # torque or rate
+    through: str | None  # the output field it goes through (C_y), None: none
     bit: str
 
 
@@ -166,6 +193,9 @@ class CApi:
     bounds: tuple[Bound, ...]  # checked on a taken step: warnings
     flags: tuple[FlagCheck, ...]  # checked on a taken step: what the limit handling did
     limits_text: str  # whether the step keeps qdot_d within the limits (solver.limits)
+    input_checks: tuple[InputCheck, ...] = ()  # before the kernel: they hold the step
+    tau_plausible: tuple[str, ...] = ()  # |A^T tau_y_d| beyond these is held [N.m|N]
+    demands: tuple[DemandCheck, ...] = ()  # after the kernel, through A: they hold the step
     real: str = "double"  # the C type of every number (NAME_num): double or float
 
     @property
@@ -383,6 +413,35 @@ def describe(f: ca.Function, data: Manifest, kernel: Kernel, config: CConfig) ->
         f_out, s = by_signal[g], data.signal(g)
         value = f"c->{s.state}[i]" if g in HELD_AT_STATE and s.state else zero
         held.append((f_out.size_expr, Held(f_out.name, value)))
+    in_fields = {f.signal: f for f in inputs}
+    input_checks = []
+    for ib in INPUT_BOUNDS:
+        sig = data.signal(ib.signal)
+        if sig.plausible is None or ib.signal not in in_fields:
+            continue
+        lo, hi = zip(*sig.plausible, strict=True)
+        input_checks.append(
+            InputCheck(
+                in_fields[ib.signal].name,
+                in_fields[ib.signal].size_expr,
+                f"{macro_part(ib.signal)}_PLAUSIBLE",
+                ib.bit.name or "",
+                _limits(list(lo), "-HUGE_VAL", real),
+                _limits(list(hi), "HUGE_VAL", real),
+                ascii_text(f"{sig.description} [{sig.unit}]"),
+            )
+        )
+    torque = data.joint_limits().torque
+    demands = tuple(
+        DemandCheck(
+            in_fields[d.signal].name,
+            d.kind,
+            None if d.through is None else by_signal[d.through].name,
+            d.bit.name or "",
+        )
+        for d in DEMANDS
+        if d.signal in in_fields
+    )
     return CApi(
         prefix=prefix,
         upper=up,
@@ -425,6 +484,7 @@ def describe(f: ca.Function, data: Manifest, kernel: Kernel, config: CConfig) ->
                 by_signal[f.signal].name,
                 by_signal[f.signal].scalar,
                 c_literal(f.idle, real),
+                by_signal[f.signal].size_expr,
                 f.bit.name or "",
             )
             for f in FLAGS
@@ -435,6 +495,11 @@ def describe(f: ca.Function, data: Manifest, kernel: Kernel, config: CConfig) ->
             if data.limits
             else "qdot_d itself is not limited (solver.limits: off)."
         ),
+        input_checks=tuple(input_checks),
+        tau_plausible=_limits([float(t) for t in np.ravel(torque)], "HUGE_VAL", real)
+        if torque is not None
+        else (),
+        demands=demands,
     )
 
 

@@ -18,7 +18,7 @@ from itasc_spec.backends.base import ControllerBase
 from itasc_spec.errors import ControllerError
 from itasc_spec.manifest import Manifest
 from itasc_spec.model import Model
-from itasc_spec.model.signals import STATES, STEP_INPUTS, state_input, state_output
+from itasc_spec.model.signals import STATES, STEP_INPUTS, Signal, state_input, state_output
 from itasc_spec.model.startup import function_step, search
 from itasc_spec.model.status import HOLDS, Status, StepRules
 
@@ -51,7 +51,7 @@ class CasadiController(ControllerBase):
                 raise ControllerError(f"output {names_out[i]} is not dense")
         self.rules = self.step_rules
         # the step and its status bits in one evaluation: the rules' SX appended to the Function
-        self.checked = _with_status_bits(function, self.rules)
+        self.checked = _with_status_bits(function, self.rules, data.parameters)
         self._buf, self._eval = self.checked.buffer()
         # one contiguous input buffer, the step inputs first (one copy per step for a batch)
         order = [names_in.index(k) for k in STEP_INPUTS]
@@ -217,7 +217,9 @@ class CasadiBatch:
         return status
 
 
-def _with_status_bits(f: ca.Function, rules: StepRules) -> ca.Function:
+def _with_status_bits(
+    f: ca.Function, rules: StepRules, parameters: tuple[Signal, ...]
+) -> ca.Function:
     """``f`` with one more output, ``status_bits``: the rules' bits of its outputs and step
     inputs (:attr:`StepRules.function`, inlined). The outputs are computed by the same
     operations as ``f``'s, so they are the same numbers."""
@@ -228,7 +230,8 @@ def _with_status_bits(f: ca.Function, rules: StepRules) -> ca.Function:
     names_in = list(f.name_in())
     flat_out = ca.vertcat(*[ca.vec(o) for o in outs])
     flat_in = ca.vertcat(*[ca.vec(ins[names_in.index(k)]) for k in STEP_INPUTS])
-    bits = rules.function.call([flat_out, flat_in])[0]
+    flat_params = ca.vertcat(*[ca.vec(ins[names_in.index(s.name)]) for s in parameters])
+    bits = rules.function.call([flat_out, flat_in, flat_params])[0]
     return ca.Function(
         f.name(), ins, [*outs, bits], names_in, [*f.name_out(), "status_bits"], {"cse": True}
     )
