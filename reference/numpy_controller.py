@@ -41,6 +41,7 @@ class RefTask:
 class RefOutput:
     task: int | None  # task index for a coordinate output, None for a joint output
     index: int  # coordinate index 0..5 within the task's VKC, or joint index 0..n-1
+    travel: float | None = None  # the force branch keeps |y - y_d| within this (None: no bound)
 
 
 @dataclass
@@ -415,9 +416,17 @@ def reference_step(
     W = np.diag(w)
     K_p = np.diag(kp)
     I_m = np.eye(m)
-    ydot_d = (I_m - W) @ (K_p @ (y_d - y) + y_d_dot) + W @ (
-        K_p @ C_y @ (tau_y_d - tau_y) + C_y @ tau_y_d_dot
-    )
+    force = K_p @ C_y @ (tau_y_d - tau_y) + C_y @ tau_y_d_dot
+    # The travel bound of a force output (docs/spec.md): its force-branch velocity may take y
+    # towards the edges y_d -/+ d of its band no faster than K_p (distance to the edge), and
+    # not at all past them.
+    bounded = force.copy()
+    for i, out in enumerate(problem.outputs):
+        if out.travel is not None:
+            up = max(kp[i] * (y_d[i] + out.travel - y[i]), 0.0)
+            down = min(kp[i] * (y_d[i] - out.travel - y[i]), 0.0)
+            bounded[i] = min(max(force[i], down), up)
+    ydot_d = (I_m - W) @ (K_p @ (y_d - y) + y_d_dot) + W @ bounded
 
     # Solver, eq. 8: damped weighted least squares.
     W_q_inv = np.diag(1.0 / joint_weights)
@@ -433,6 +442,7 @@ def reference_step(
         "closure_residual": residual,
         "y": y,
         "ydot_d": ydot_d,
+        "ydot_cut": w * (force - bounded),
         "tau_y": tau_y,
         "C_y": C_y,
         # extras for debugging

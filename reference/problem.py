@@ -30,7 +30,9 @@ def ref_problem(model: Any) -> ref.RefProblem:
     names = [j.name for j in spec.robot.joints]
     for task in spec.tasks:
         if not task.vkc:  # a joint-space task: joint outputs only, no loop
-            outputs += [ref.RefOutput(None, names.index(str(out.joint))) for out in task.outputs]
+            outputs += [
+                ref.RefOutput(None, names.index(str(out.joint)), out.travel) for out in task.outputs
+            ]
             continue
         ti = len(tasks)
         obj = spec.object(task.o1)
@@ -48,9 +50,9 @@ def ref_problem(model: Any) -> ref.RefProblem:
         )
         for out in task.outputs:
             if out.coord is not None:
-                outputs.append(ref.RefOutput(ti, list(task.coords).index(out.coord)))
+                outputs.append(ref.RefOutput(ti, list(task.coords).index(out.coord), out.travel))
             else:
-                outputs.append(ref.RefOutput(None, names.index(str(out.joint))))
+                outputs.append(ref.RefOutput(None, names.index(str(out.joint)), out.travel))
     return ref.RefProblem(
         model=pin_model,
         frame_id=frame_id,

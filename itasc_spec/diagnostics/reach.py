@@ -3,8 +3,8 @@
 The arm's reach R is an upper bound on the distance from its root link to its tip: the sum of
 the lengths of the joint offsets along the chain (and the largest travel of each prismatic
 joint: :func:`itasc_spec.model.plausibility.arm_reach`, from which the controller's set-point
-ranges follow too); L is the tool's offset. Lengths are in m, so a length of more than twice what it could
-plausibly be is most likely a unit slip (mm for m) or a typo:
+ranges follow too); L is the tool's offset. Lengths are in m, so a length of more than twice
+what it could plausibly be is most likely a unit slip (mm for m) or a typo:
 
 - a tool offset longer than 2 R;
 - an object more than 2 (R + L) from the robot's base (o1 may lie outside the workspace, a

@@ -11,11 +11,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from itasc_spec.ranges import Range
+
+if TYPE_CHECKING:
+    from itasc_spec.model.signals import Signal
+    from itasc_spec.model.status import Demand, JointLimits
 
 
 def outside(v: ca.SX, lo: Sequence[float], hi: Sequence[float]) -> ca.SX:
@@ -101,3 +106,49 @@ def or_bits(conditions: Mapping[int, list[ca.SX]]) -> ca.SX:
         if conds:
             total = total + bit * any_of(conds)
     return total
+
+
+def finite(x: ca.SX) -> ca.SX:
+    """1 if every element of ``x`` is finite (x − x == 0 is false for NaN and ±Inf), else 0."""
+    return ca.logic_not(any_of(ca.logic_not(x[i] - x[i] == 0) for i in range(x.shape[0])))
+
+
+def demand_conditions(
+    demands: Sequence[Demand],
+    out: ca.SX,
+    slices: Mapping[str, slice],
+    inputs: Mapping[str, tuple[Signal, ca.SX]],
+    limits: JointLimits,
+) -> dict[int, list[ca.SX]]:
+    """Per bit the condition of ``demands`` (status.DEMANDS) on the flat outputs ``out`` and the
+    step inputs (by name: signal and symbols); none without A or the inputs. Only through a
+    finite A and C_y: at a singularity (an A of Inf) the cause is not the input, and the step is
+    held with NONFINITE_RESULT anyway."""
+    conds: dict[int, list[ca.SX]] = {}
+    if "A" not in slices or not inputs:
+        return conds
+    a = out[slices["A"]]
+    n = limits.lower.size
+    m = a.shape[0] // max(n, 1)
+    if not (m and n):
+        return conds
+    reach = reachable_rates(a, limits.implausible, m, n)
+    torque = limits.torque if limits.torque is not None else np.full(n, np.inf)
+    for d in demands:
+        if d.signal not in inputs:
+            continue
+        x = inputs[d.signal][1]
+        if d.kind == "torque":
+            cond = beyond(joint_torques(a, x, m, n), [float(t) for t in torque])
+        else:
+            v = (
+                [x[i] for i in range(m)]
+                if d.through is None
+                else times(out[slices[d.through]], x, m)
+            )
+            cond = beyond(v, reach)
+        conds.setdefault(int(d.bit), []).append(cond)
+    ok = finite(a)
+    for name in sorted({d.through for d in demands if d.through}):
+        ok = ca.logic_and(ok, finite(out[slices[name]]))
+    return {bit: [ca.logic_and(ok, any_of(c))] for bit, c in conds.items()}

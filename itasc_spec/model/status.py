@@ -203,7 +203,8 @@ class Demand:
     - ``rate``: an output velocity |(M x)_i| (M: the identity, or the output ``through``) beyond
       Σ_j |A_ij| q̇_implausible,j, the most the joints could give at ``implausible`` speeds.
 
-    NaN is not beyond (a NaN A already holds the step with NONFINITE_RESULT)."""
+    Checked only when A (and ``through``) are finite: at a singularity, where A is not, the
+    step is held with NONFINITE_RESULT and the input is not the cause; NaN is not beyond."""
 
     bit: Status
     signal: str
@@ -368,16 +369,18 @@ class StepRules:
             return int(f.bit) * acted
 
         held = sum((bound(b) for b in RESULT_BOUNDS), ca.SX(0))
-        held = held + rules.or_bits(self._demands(out, inputs, limits))
+        held = held + rules.or_bits(
+            rules.demand_conditions(DEMANDS, out, self.slices, inputs, limits)
+        )
         warned = sum((bound(b) for b in JOINT_BOUNDS), ca.SX(0))
         warned = warned + sum((flag(f) for f in FLAGS), ca.SX(0))
         bad_in = _fails(step_in, np.full(n_in, -big), np.full(n_in, big), True) if n_in else 0
         implausible: dict[int, list[ca.SX]] = {}
         for ib in INPUT_BOUNDS:
             if ib.signal in inputs and (sig := inputs[ib.signal][0]).plausible is not None:
-                lo, hi = zip(*sig.plausible, strict=True)
+                ends = sig.plausible
                 implausible.setdefault(int(ib.bit), []).append(
-                    rules.outside(inputs[ib.signal][1], lo, hi)
+                    rules.outside(inputs[ib.signal][1], [a for a, _ in ends], [b for _, b in ends])
                 )
         at, period = 0, None
         for p in parameters:
@@ -394,9 +397,7 @@ class StepRules:
         bad = ca.if_else(bad_in, int(Status.NONFINITE_INPUT), rules.or_bits(implausible))
         bits = ca.vertcat(check, held, warned, bad)
         #: (flat outputs, flat step inputs, flat parameters) → (check, held, warned, input) bits
-        self.function = ca.Function(
-            "status_bits", [out, step_in, params], [bits], {"cse": True}
-        )
+        self.function = ca.Function("status_bits", [out, step_in, params], [bits], {"cse": True})
         self._warning_bits = 0
         for b in JOINT_BOUNDS:
             self._warning_bits |= int(b.bit)
@@ -410,32 +411,6 @@ class StepRules:
         ]
         self._zeroed = [self.slices[g] for g in GUARDED if g not in HELD_AT_STATE]
         self.limits = limits
-
-    def _demands(
-        self, out: ca.SX, inputs: Mapping[str, tuple[Signal, ca.SX]], limits: JointLimits
-    ) -> dict[int, list[ca.SX]]:
-        """Per bit the conditions of :data:`DEMANDS` (empty without A or the inputs)."""
-        conds: dict[int, list[ca.SX]] = {}
-        if "A" not in self.slices or not inputs:
-            return conds
-        a = out[self.slices["A"]]
-        n = limits.lower.size
-        m = a.shape[0] // max(n, 1)
-        reach = rules.reachable_rates(a, limits.implausible, m, n) if m and n else []
-        for d in DEMANDS:
-            if d.signal not in inputs or not m:
-                continue
-            x = inputs[d.signal][1]
-            if d.kind == "torque":
-                torque = limits.torque if limits.torque is not None else np.full(n, np.inf)
-                cond = rules.beyond(rules.joint_torques(a, x, m, n), [float(t) for t in torque])
-            else:
-                v = [x[i] for i in range(m)]
-                if d.through is not None:
-                    v = rules.times(out[self.slices[d.through]], x, m)
-                cond = rules.beyond(v, reach)
-            conds.setdefault(int(d.bit), []).append(cond)
-        return conds
 
     def check(self, out: np.ndarray) -> int:
         """The thresholds and the finiteness of the outputs (``NAME_check``): the status of the

@@ -199,7 +199,15 @@ class Model:
         y = ca.vertcat(*y_rows)
         tau_y = ca.vertcat(*tau_rows)
         ydot, cut = bounded_control_law(
-            s["w"], s["kp"], y, s["y_d"], s["y_d_dot"], c_y, tau_y, s["tau_y_d"], s["tau_y_d_dot"],
+            s["w"],
+            s["kp"],
+            y,
+            s["y_d"],
+            s["y_d_dot"],
+            c_y,
+            tau_y,
+            s["tau_y_d"],
+            s["tau_y_d_dot"],
             [r.travel for r in self.rows],
         )
         a_full = ca.densify(a)

@@ -366,9 +366,7 @@ def _output(
         refused |= span is None
     if target is None or mode is None or kp is None or cw is None or refused:
         return None
-    return OutputSpec(
-        task, target[0], target[1], mode[0], mode[1], kp, cw, item.loc, travel, span
-    )
+    return OutputSpec(task, target[0], target[1], mode[0], mode[1], kp, cw, item.loc, travel, span)
 
 
 def _travel(node: Node, key: str) -> float:

@@ -43,6 +43,7 @@ import itasc_spec
 from itasc_spec.backends.c import CConfig, emit_and_build
 from itasc_spec.backends.c.build import build_executable, run_tool
 from itasc_spec.model import Model
+from itasc_spec.model.status import INPUT_BOUNDS
 from itasc_spec.ranges import parameter_range
 from reference import numpy_controller as ref
 from tests.c_support import (
@@ -55,20 +56,22 @@ from tests.c_support import (
     sanitizer_env,
     valgrind,
 )
-from tests.conftest import CYLINDER_SPEC, TESTS, TWO_TASK_SPEC, ref_problem
+from tests.conftest import CYLINDER_SPEC, SPECS, TESTS, TWO_TASK_SPEC, ref_problem
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)
 
 DRIVERS = TESTS / "c"
-KEYS = ("cylinder", "two_task", "axis")
+SEARCH_SPEC = SPECS / "cylinder_lwr_search.yaml"
+KEYS = ("cylinder", "two_task", "axis", "search")  # search: a travel bound on h (CONTACT_LOST)
+FMU_KEYS = ("cylinder", "two_task", "axis")
 # the C capsule also with solver.limits: off (today's controller: VELOCITY_LIMIT,
 # IMPLAUSIBLE_RESULT), fewer steps under ASan and not under valgrind (time: CI has 2 cores)
 C_KEYS = (*KEYS, "cylinder_off")
 ASAN_STEPS = 100_000  # per spec, under ASan + UBSan
 ASAN_OFF_STEPS = 20_000
 VALGRIND_STEPS = 10_000  # per spec, under valgrind (≈ 50x slower than native)
-SEEDS = {"cylinder": 1, "two_task": 2, "axis": 3, "cylinder_off": 4}
+SEEDS = {"cylinder": 1, "two_task": 2, "axis": 3, "cylinder_off": 4, "search": 5}
 STEP_KINDS = (
     "ok",  # taken, no status bit
     "warned",  # taken with warning bits only (SINGULAR_JF/_A, the limits' bits)
@@ -79,6 +82,9 @@ STEP_KINDS = (
     "singular_a",
     "nonfinite_result",
     "joint_limit",
+    "implausible_measurement",
+    "implausible_setpoint",
+    "implausible_rate",
 )
 # with solver.limits: on every step is slowed down to the limits, and the scaled undamped ones
 # are checked for their direction; with off, today's warnings and holds
@@ -101,6 +107,8 @@ OTHER_KINDS = (
     "set_params_period",
     "uninit_steps",
     "uninit_refusals",
+    "tampered_steps",
+    "edge_steps",
 )
 # -O0 under the sanitizers (every access instrumented; compiling is the larger cost), -O1 -g for
 # valgrind (its cost is the run)
@@ -221,6 +229,32 @@ def shared_tables(manifest: dict) -> str:
     )
 
 
+# the bit an input beyond its plausible range sets (itasc_spec.model.status.INPUT_BOUNDS)
+PLAUSIBLE_BITS = {b.signal: b.bit.name for b in INPUT_BOUNDS}
+
+
+def plausible_tables(manifest: dict) -> list[str]:
+    """Per double of the inputs struct (its fields in order, read as one array): the plausible
+    range of the signal table (HD_IN_LO, HD_IN_HI; ±HUGE_VAL: none) and the bit a value outside
+    sets (HD_IN_BIT, 0: none); the |joint torque| a force set-point may demand (HD_TAU_MAX)."""
+    signals = {s["name"]: s for s in manifest["inputs"]}
+    lo, hi, bit = [], [], []
+    for f in manifest["c"]["inputs"]:
+        ranges = signals[f["signal"]]["plausible"] or [[None, None]] * int(f["size"])
+        for a, b in ranges:
+            lo.append("-HUGE_VAL" if a is None else repr(float(a)))
+            hi.append("HUGE_VAL" if b is None else repr(float(b)))
+            name = PLAUSIBLE_BITS.get(f["signal"])
+            bit.append("0" if name is None or (a is None and b is None) else f"HD_{name}")
+    tau = [b for _, b in signals["tau_ext"]["plausible"]]
+    return [
+        f"static const double HD_IN_LO[] = {{{', '.join(lo)}}};",
+        f"static const double HD_IN_HI[] = {{{', '.join(hi)}}};",
+        f"static const int HD_IN_BIT[] = {{{', '.join(bit)}}};",
+        f"static const double HD_TAU_MAX[] = {{{', '.join(repr(float(t)) for t in tau)}}};",
+    ]
+
+
 def layout_header(capsule: Capsule, manifest: dict) -> str:
     """hostile_layout.h: the HD_* names of one generated controller for the drivers."""
     c = manifest["c"]
@@ -261,6 +295,7 @@ def layout_header(capsule: Capsule, manifest: dict) -> str:
     table("HD_OUTPUT_FIELDS", "outputs", c["outputs"], False)
     lines.append(f"static const double HD_WARM_START[] = {{{_c_array(manifest['warm_start'])}}};")
     lines.append(shared_tables(manifest))
+    lines += plausible_tables(manifest)
     lines += special_table(capsule)
     return "\n".join(lines) + "\n"
 
@@ -282,7 +317,8 @@ def build_capsule(key: str, root: Path) -> Capsule:
     elif key == "cylinder_off":
         model = itasc_spec.load(CYLINDER_SPEC, limits=False)
     else:
-        model = itasc_spec.load({"cylinder": CYLINDER_SPEC, "two_task": TWO_TASK_SPEC}[key])
+        specs = {"cylinder": CYLINDER_SPEC, "two_task": TWO_TASK_SPEC, "search": SEARCH_SPEC}
+        model = itasc_spec.load(specs[key])
     out = folder / "controller"
     emit_and_build(model, out, build_library=False)
     capsule = Capsule(key, model, out, model.spec.name, special_configurations(model))
@@ -344,9 +380,10 @@ def valgrind_runs(capsules: dict[str, Capsule]) -> dict[str, Run]:
     return dict(zip(KEYS, runs, strict=True))
 
 
-def check_run(run: Run, steps: int, limits: bool | None = None) -> dict[str, int]:
+def check_run(run: Run, steps: int, limits: bool | None = None, key: str = "") -> dict[str, int]:
     """A clean run of the driver: exit 0, no report, every status kind seen (with ``limits``,
-    those of the C capsule with solver.limits on or off)."""
+    those of the C capsule with solver.limits on or off; CONTACT_LOST too for the spec with a
+    travel bound)."""
     found = reports(run.stderr)
     assert run.returncode == 0 and not found, (run.returncode, found[:20], run.stderr[-4000:])
     counts = run.counts()
@@ -354,13 +391,15 @@ def check_run(run: Run, steps: int, limits: bool | None = None) -> dict[str, int
     assert counts["violations"] == 0, counts
     assert counts["ok"] + counts["warned"] + counts["held"] == steps, counts
     kinds = (*STEP_KINDS, *OTHER_KINDS, *LIMITS_KINDS.get(limits, ()))  # type: ignore[arg-type]
+    kinds += ("contact_lost",) if key == "search" else ()
     missing = [k for k in kinds if counts.get(k, 0) == 0]
     assert not missing, (missing, counts)
     if limits:  # never too fast: no warning of it, and on inputs of ordinary size nothing held
         # as implausible (an inf of a singular solve is NONFINITE_RESULT too; a set-point rate
         # of DBL_MAX gives an eq. 8 result whose size SNS does not scale: held, as today's)
         assert counts["velocity_limit"] == counts["implausible_moderate"] == 0, counts
-    assert counts["invalid_params"] == 0, counts  # a step never sets it
+    # a step sets it only on parameters written out of range behind set_params's back
+    assert counts["invalid_params"] == counts["tampered_steps"], counts
     return counts
 
 
@@ -368,7 +407,8 @@ def check_run(run: Run, steps: int, limits: bool | None = None) -> dict[str, int
 def test_c_step_under_sanitizers(
     asan_runs: dict[str, Run], capsules: dict[str, Capsule], key: str
 ) -> None:
-    counts = check_run(asan_runs[key], asan_steps(key), capsules[key].model.spec.solver.limits)
+    limits = capsules[key].model.spec.solver.limits
+    counts = check_run(asan_runs[key], asan_steps(key), limits, key)
     print(key, {k: v for k, v in counts.items() if k.startswith("limits")})  # pytest -s
 
 
@@ -376,7 +416,7 @@ def test_c_step_under_sanitizers(
 def test_c_step_under_valgrind(
     valgrind_runs: dict[str, Run], capsules: dict[str, Capsule], key: str
 ) -> None:
-    check_run(valgrind_runs[key], VALGRIND_STEPS, capsules[key].model.spec.solver.limits)
+    check_run(valgrind_runs[key], VALGRIND_STEPS, capsules[key].model.spec.solver.limits, key)
 
 
 # --- the FMU: the same through its fmi2 functions -------------------------------------------------
@@ -510,7 +550,7 @@ def fmus(capsules: dict[str, Capsule]) -> dict[str, Fmu]:
         import itasc_spec.backends.fmu  # noqa: F401
     except ImportError as exc:
         pytest.skip(f"the FMU backend is not available: {exc}")
-    return {k: build_fmu_sources(capsules[k]) for k in KEYS}
+    return {k: build_fmu_sources(capsules[k]) for k in FMU_KEYS}
 
 
 @pytest.fixture(scope="module")
@@ -550,7 +590,7 @@ def check_fmu_run(run: Run, steps: int) -> dict[str, int]:
     return counts
 
 
-@pytest.mark.parametrize("key", KEYS)
+@pytest.mark.parametrize("key", FMU_KEYS)
 def test_fmu_under_sanitizers(fmu_asan_runs: dict[str, Run], key: str) -> None:
     check_fmu_run(fmu_asan_runs[key], FMU_ASAN_STEPS)
 

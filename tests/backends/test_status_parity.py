@@ -31,7 +31,9 @@ from itasc_spec.errors import ParameterError
 from itasc_spec.model import Model
 from itasc_spec.model.status import HOLDS, Status
 from tests.c_support import axis_model
-from tests.conftest import CYLINDER_SPEC
+from tests.conftest import CYLINDER_SPEC, SPECS
+
+SEARCH_SPEC = SPECS / "cylinder_lwr_search.yaml"  # a travel bound of 50 mm on h
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the C library and the FMU", allow_module_level=True)
@@ -112,6 +114,7 @@ class Sequence:
         self.q = np.array(self.model.spec.robot.nominal_q)
         self.y0 = np.zeros(self.model.m)
         self.last_cmd: np.ndarray | None = None
+        self.out: dict[str, np.ndarray] = {}  # the reference's outputs of the last step
 
     def reset(self, q0: np.ndarray) -> None:
         outs = {k: c.reset(q0) for k, c in self.rig.controllers.items()}
@@ -138,7 +141,7 @@ class Sequence:
         args = [x[k] for k in STEP_INPUTS]
         outs = {k: c.step(*args) for k, c in self.rig.controllers.items()}
         compare(self.rig, outs, what)
-        ref = outs[REFERENCE]
+        ref = self.out = outs[REFERENCE]
         status = Status(int(ref["status"]))
         rig = self.rig
         rig.steps += 1
@@ -186,9 +189,9 @@ def hostile(seq: Sequence) -> None:
     # a set-point jump: joint velocities beyond their limits (a warning, the step is taken)
     seq.step("set-point jump", y_d=seq.y0 + 1.0)
     seq.reset(q0)
-    # finite but absurd: the step overflows
-    seq.step("huge tau_ext", tau_ext=np.full(n, 1e308))
-    seq.step("huge y_d", y_d=np.full(m, 1e308))
+    # finite but absurd: held before anything is computed (the plausible ranges of the spec)
+    implausible(seq)
+    seq.reset(q0)
     # a jump the closure cannot follow in its iterations: held until the robot is back
     for k in range(3):
         seq.step(f"joint jump {k}", q=seq.q + 1.0 * np.eye(n)[0])
@@ -229,6 +232,75 @@ def hostile(seq: Sequence) -> None:
         seq.step(f"beyond the limit {k}")
 
 
+def plausible(model: Model, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) of the plausible range of step input ``name`` (the signal table's)."""
+    sig = next(s for s in model.inputs if s.name == name)
+    assert sig.plausible is not None
+    lo, hi = (np.array(v) for v in zip(*sig.plausible, strict=True))
+    return lo, hi
+
+
+def implausible(seq: Sequence) -> None:
+    """Each input beyond its plausible range, just and far, and inside it just: the same
+    status everywhere, the named bit, and the step held."""
+    model, rng = seq.model, seq.rng
+    n, m = model.n, model.m
+    measured = Status.IMPLAUSIBLE_MEASUREMENT
+    for name, bit in (("q", measured), ("tau_ext", measured), ("y_d", Status.IMPLAUSIBLE_SETPOINT)):
+        lo, hi = plausible(model, name)
+        for k in range(lo.size):
+            base = seq.inputs()[name]
+            for end, sign in ((hi[k], 1.0), (lo[k], -1.0)):
+                if not np.isfinite(end):
+                    continue
+                for what, x in (
+                    ("just beyond", end + sign * 1e-9 * max(1.0, abs(end))),
+                    ("far beyond", sign * 1e300),
+                ):
+                    value = base.copy()
+                    value[k] = x
+                    status = seq.step(f"{name}[{k}] {what} {end:g}", **{name: value})
+                    assert status == bit, (name, k, what, status)
+        if name != "q":  # inside, at 99 % of a bound: nothing held for that reason
+            value = seq.inputs()[name]
+            k = int(rng.integers(lo.size))
+            if np.isfinite(hi[k]):
+                value[k] = 0.99 * hi[k] if name == "tau_ext" else value[k]
+                # no force set-point: near a singular J_f (the axis rig) its joint torques
+                # A^T tau_y_d are unbounded, an IMPLAUSIBLE_SETPOINT of its own
+                status = seq.step(f"{name}[{k}] inside", tau_y_d=np.zeros(m), **{name: value})
+                assert not status & bit, (name, status)
+    # several at once: every cause named
+    status = seq.step("tau_ext and y_d", tau_ext=np.full(n, 1e300), y_d=np.full(m, -1e300))
+    assert status == measured | Status.IMPLAUSIBLE_SETPOINT, status
+    # through A: a force set-point the joints cannot exert, rates no joint speed gives
+    status = seq.step("huge tau_y_d", tau_y_d=np.full(m, 1e6))
+    assert status & Status.IMPLAUSIBLE_SETPOINT, status
+    status = seq.step("huge y_d_dot", y_d_dot=np.full(m, 1e308))  # overflows too
+    assert status & Status.IMPLAUSIBLE_RATE, status
+    status = seq.step("huge tau_y_d_dot", tau_y_d_dot=np.full(m, 1e9))
+    assert status & Status.IMPLAUSIBLE_RATE, status
+    for k in range(m):
+        rate = np.zeros(m)
+        rate[k] = 1e4
+        status = seq.step(f"y_d_dot[{k}] = 1e4", y_d_dot=rate)
+        # near a singular J_f (the axis rig at r = 0) A is huge: 1e4 is a rate it allows
+        assert status & (Status.IMPLAUSIBLE_RATE | Status.SINGULAR_JF), (k, status)
+    # in range, but a step no limit would allow: held after it is computed
+    far = seq.y0.copy()
+    lo, hi = plausible(model, "y_d")
+    k = int(np.argmax(hi))  # a rotation: its range is the widest
+    far[k] = 0.5 * hi[k]
+    status = seq.step("y_d far inside its range", y_d=far, tau_y_d=np.zeros(m))
+    assert not status & Status.IMPLAUSIBLE_SETPOINT, status
+    if model.spec.solver.limits:  # slowed down to the joints' limits: taken, scaled
+        assert not status & Status.IMPLAUSIBLE_RESULT, status
+        assert status & (Status.TASK_SCALED | Status.NONFINITE_RESULT), status
+    else:
+        computed = Status.IMPLAUSIBLE_RESULT | Status.NONFINITE_RESULT  # the axis rig: r = 0
+        assert status & computed, status
+
+
 @pytest.mark.parametrize("key", ["cylinder", "cylinder_off", "axis"])
 def test_one_hostile_sequence_gives_the_same_status_and_outputs(
     rigs: dict[str, Rig], key: str
@@ -237,7 +309,15 @@ def test_one_hostile_sequence_gives_the_same_status_and_outputs(
     hostile(Sequence(rig, seed={"cylinder": 11, "cylinder_off": 11, "axis": 12}[key]))
     refusals = (Status.INVALID_PARAMS, Status.NOT_INITIALISED)  # of calls, not of steps
     bits = {b.name: rig.counts.get(b, 0) for b in Status if b and b not in refusals}
-    wanted = ["NONFINITE_INPUT", "CLOSURE_NOT_CONVERGED", "NONFINITE_RESULT", "JOINT_LIMIT"]
+    wanted = [
+        "NONFINITE_INPUT",
+        "CLOSURE_NOT_CONVERGED",
+        "NONFINITE_RESULT",
+        "JOINT_LIMIT",
+        "IMPLAUSIBLE_MEASUREMENT",
+        "IMPLAUSIBLE_SETPOINT",
+        "IMPLAUSIBLE_RATE",
+    ]
     if rig.model.spec.solver.limits:  # the set-point jumps are slowed down: never too fast
         wanted += ["SATURATED", "TASK_SCALED"]
         # (an infinite velocity, a non-finite result at r = 0 on 1e300 set-points, is beyond
@@ -268,3 +348,150 @@ def test_a_casadi_controller_that_does_not_hold_is_caught(
     seq.step("regular")  # taken: nothing to hold
     with pytest.raises(AssertionError):
         seq.step("huge tau_ext", tau_ext=np.full(rig.model.n, 1e308))
+
+
+def bad_samples(model: Model, good: dict[str, np.ndarray]) -> dict[str, tuple[Status, dict]]:
+    """One bad sample per way of being bad, from the good sample ``good``, and the bit it sets."""
+    m = model.m
+    _, q_hi = plausible(model, "q")
+    _, tau_hi = plausible(model, "tau_ext")
+    _, y_hi = plausible(model, "y_d")
+    far = good["y_d"].copy()
+    k = int(np.argmax(y_hi))
+    far[k] = 0.5 * y_hi[k]
+
+    def one(name: str, index: int, value: float) -> dict[str, np.ndarray]:
+        x = good[name].copy()
+        x[index] = value
+        return {name: x}
+
+    s = Status
+    return {
+        "NaN in q": (s.NONFINITE_INPUT, one("q", 2, np.nan)),
+        "tau_ext[6] = 1e300 (the issue's sample)": (
+            s.IMPLAUSIBLE_MEASUREMENT,
+            one("tau_ext", 6, 1e300),
+        ),
+        "tau_ext just beyond 10 x effort": (
+            s.IMPLAUSIBLE_MEASUREMENT,
+            one("tau_ext", 3, 1.001 * tau_hi[3]),
+        ),
+        "q beyond the joint's travel": (s.IMPLAUSIBLE_MEASUREMENT, one("q", 1, q_hi[1] + 0.01)),
+        "y_d beyond the reach": (s.IMPLAUSIBLE_SETPOINT, one("y_d", 0, 1.01 * y_hi[0])),
+        "tau_y_d beyond the joints": (s.IMPLAUSIBLE_SETPOINT, {"tau_y_d": np.full(m, 1e5)}),
+        "y_d_dot beyond the limits": (s.IMPLAUSIBLE_RATE, one("y_d_dot", 2, 1e4)),
+        "tau_y_d_dot beyond the limits": (s.IMPLAUSIBLE_RATE, {"tau_y_d_dot": np.full(m, 1e9)}),
+        "y_d in range, q_dot beyond 10 x the limits": (s.IMPLAUSIBLE_RESULT, {"y_d": far}),
+    }
+
+
+def test_a_bad_sample_leaves_every_controller_as_if_it_never_came(rigs: dict[str, Rig]) -> None:
+    """Good samples, one bad one, good samples again: every step after the bad one is bit for
+    bit the step of the same controller fed the good samples only, in every backend."""
+    rig = rigs["cylinder"]
+    model = rig.model
+    q0 = np.array(model.spec.robot.nominal_q)
+    rng = np.random.default_rng(7)
+    ref = rig.controllers[REFERENCE]
+    y0 = ref.reset(q0)["y"]
+    good, q = [], q0.copy()
+    rate = np.r_[0.2, 0.1, 0.2, 0.0, 0.0, 0.0]  # [m/s, rad/s]: a move of h, theta, r
+    for k in range(40):  # a recorded closed loop: the robot follows the command
+        x = {
+            "q": q.copy(),
+            "tau_ext": rng.uniform(-2.0, 2.0, model.n),
+            "y_d": y0 + 0.001 * k * rate,
+            "y_d_dot": rate,
+            "tau_y_d": np.full(model.m, -1.0),
+            "tau_y_d_dot": np.zeros(model.m),
+        }
+        good.append(x)
+        q = ref.step(*(x[k] for k in STEP_INPUTS))["q_cmd_next"]
+    at = 20
+    cases = bad_samples(model, good[at])
+    for name, c in rig.controllers.items():
+        c.reset(q0)
+        clean = [c.step(*(x[k] for k in STEP_INPUTS)) for x in good]
+        for what, (bit, change) in cases.items():
+            c.reset(q0)
+            run = [c.step(*(x[k] for k in STEP_INPUTS)) for x in good[:at]]
+            bad = c.step(*({**good[at], **change}[k] for k in STEP_INPUTS))
+            status = Status(int(bad["status"]))
+            assert status & bit and status & HOLDS, (name, what, status)
+            np.testing.assert_array_equal(bad["q_cmd_next"], run[-1]["q_cmd_next"])
+            run += [c.step(*(x[k] for k in STEP_INPUTS)) for x in good[at:]]
+            for k, (got, want) in enumerate(zip(run, clean, strict=True)):
+                for signal, value in want.items():
+                    assert np.array_equal(got[signal], value, equal_nan=True), (
+                        name,
+                        what,
+                        k,
+                        signal,
+                    )
+
+
+def test_parameters_written_behind_set_params_hold_the_step(rigs: dict[str, Rig]) -> None:
+    """kp written out of range straight into the controller (the C struct's member, the CasADi
+    buffer), not through set_parameters: the next step is held with INVALID_PARAMS, nothing
+    computed, in both; written back, both step on as before."""
+    import ctypes
+
+    rig = rigs["cylinder"]
+    model = rig.model
+    q0 = np.array(model.spec.robot.nominal_q)
+    casadi, c = rig.controllers["casadi"], rig.controllers["c"]
+    outs = {}
+    for name, ctrl in (("casadi", casadi), ("c", c)):
+        y = ctrl.reset(q0)["y"]
+        if name == "casadi":
+            kp = ctrl._in["kp"]  # type: ignore[attr-defined]
+            saved = kp.copy()
+            kp[2] = 1e300
+        else:
+            fields = ctrl.manifest.sections["c"]["params"]
+            at = 8 + 8 * sum(f["size"] for f in fields[: [f["signal"] for f in fields].index("kp")])
+            mem = ctrl._mem  # type: ignore[attr-defined]
+            slot = ctypes.c_double.from_buffer(mem, at + 8 * 2)  # kp[2], after `unsigned ready`
+            saved = np.array([slot.value])
+            slot.value = 1e300
+        held = ctrl.step(q0, None, y)
+        assert int(held["status"]) == Status.INVALID_PARAMS, (name, held["status"])
+        np.testing.assert_array_equal(held["q_cmd_next"], q0)
+        assert np.isnan(held["y"]).all()
+        if name == "casadi":
+            kp[:] = saved
+        else:
+            slot.value = float(saved[0])
+        outs[name] = ctrl.step(q0, None, y)
+        assert int(outs[name]["status"]) == 0, name
+    for signal, value in outs["c"].items():
+        assert rel_diff(outs["casadi"][signal], value) <= TOL["casadi"], signal
+
+
+def test_a_force_output_at_its_travel_bound_says_so_alike_in_every_backend(
+    tmp_path: Path,
+) -> None:
+    """The search spec (a 50 mm travel on h), h set to force with τ_h,d = −40 N and nothing to
+    push on, a perfect robot: h runs to the edge of its band and stops; the three backends give
+    the same CONTACT_LOST steps and outputs."""
+    model = itasc_spec.load(SEARCH_SPEC)
+    rig = Rig(model, open_all(model, tmp_path))
+    try:
+        seq = Sequence(rig, seed=4)
+        q0 = np.array(model.spec.robot.nominal_q)
+        seq.reset(q0)
+        w = model.default_parameters()["w"].copy()
+        w[0] = 1.0
+        seq.set_parameters({"w": w}, refused=False)
+        y_d = seq.y0.copy()
+        tau = np.zeros(model.m)
+        tau[0] = -40.0
+        lost, h = 0, []
+        for k in range(2500):
+            status = seq.step(f"search {k}", y_d=y_d, tau_y_d=tau, tau_ext=np.zeros(model.n))
+            lost += bool(status & Status.CONTACT_LOST)
+            h.append(float(seq.out["y"][0]))
+        assert lost > 100, lost
+        assert min(h) - y_d[0] >= -0.05 - 1e-9 and h[-1] - y_d[0] < -0.049, (min(h), h[-1])
+    finally:
+        rig.controllers["fmu"].close()  # type: ignore[attr-defined]

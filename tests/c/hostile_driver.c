@@ -16,8 +16,14 @@
  * the command, sweeps through a special configuration, or jumps at random; random input elements
  * are replaced by NaN, +-Inf, +-1e300, +-DBL_MAX, denormals, -0.
  *
- * Checked after every step: the status is out->status, has no INVALID_PARAMS bit, and has
- * NONFINITE_INPUT exactly when an input is not finite (then alone); with none of the HOLDS bits
+ * Checked after every step: the status is out->status, has INVALID_PARAMS exactly when
+ * c->params (written here directly, as an integrator could) is out of range, NONFINITE_INPUT
+ * exactly when an input is not finite (then alone), otherwise exactly the bits of the inputs
+ * outside their plausible ranges (HD_IN_LO .. HD_IN_HI, from the manifest's signal table) and of
+ * INVALID_PARAMS, alone, or, if there are none, IMPLAUSIBLE_SETPOINT and IMPLAUSIBLE_RATE
+ * exactly when a finite A and C_y show a force set-point demanding joint torques beyond
+ * HD_TAU_MAX or a set-point rate beyond sum_j |A_ij| QDOT_IMPLAUSIBLE_j (recomputed here), and
+ * CONTACT_LOST on a taken step exactly when some ydot_cut is not zero; with none of the HOLDS bits
  * every output is finite and the state is the step's q_cmd and chi_f; with one, q_cmd is the
  * previous command bit for bit, qdot_d and ydot_d are zero, chi_f is the previous state and the
  * state did not change. Prints "key value" lines (counts per status bit, ...) and exits 1 if any
@@ -126,6 +132,8 @@ static int hd_moderate(const double *x, int n) {
     }
     return 1;
 }
+static long tampered_steps = 0, edge_steps = 0; /* c->params written out of range; inputs at a
+                                                 * plausible bound, one double away */
 static long episodes = 0, kind_steps[3], kind_held[3], kind_ok[3];
 static const char *const KIND_NAMES[] = {"track", "sweep", "jump"};
 
@@ -359,6 +367,44 @@ static void limits_checks(const HD_CTRL *c, const snapshot *before, const HD_OUT
     (void)c;
 }
 
+/* ---- the plausibility of the inputs, recomputed from the manifest's ranges ------------------ */
+#define N_IN_DOUBLES ((int)(sizeof HD_IN_LO / sizeof HD_IN_LO[0]))
+
+/* the bits of the finite inputs outside their plausible ranges */
+static int expected_input_bits(const HD_INPUTS *in) {
+    const double *x = (const double *)in;
+    int k, bits = 0;
+    for (k = 0; k < N_IN_DOUBLES; ++k) {
+        if (x[k] < HD_IN_LO[k] || x[k] > HD_IN_HI[k]) bits |= HD_IN_BIT[k];
+    }
+    return bits;
+}
+
+/* the bits of a computed step's set-points demanding too much through its A and C_y (sums in
+ * the model's order); 0 when A or C_y is not finite */
+static int expected_demand_bits(const HD_INPUTS *in, const HD_OUTPUTS *out) {
+    double reach[HD_NY], acc;
+    int i, j, bits = 0;
+    if (!hd_all_finite(out->A, HD_NY * HD_NQ) || !hd_all_finite(out->C_y, HD_NY * HD_NY)) {
+        return 0;
+    }
+    for (i = 0; i < HD_NY; ++i) {
+        acc = fabs(out->A[i]) * HD_QDOT_IMPLAUSIBLE[0];
+        for (j = 1; j < HD_NQ; ++j) acc = acc + fabs(out->A[i + HD_NY * j]) * HD_QDOT_IMPLAUSIBLE[j];
+        reach[i] = acc;
+        if (fabs(in->y_d_dot[i]) > reach[i]) bits |= HD_IMPLAUSIBLE_RATE;
+        acc = out->C_y[i] * in->tau_y_d_dot[0];
+        for (j = 1; j < HD_NY; ++j) acc = acc + out->C_y[i + HD_NY * j] * in->tau_y_d_dot[j];
+        if (fabs(acc) > reach[i]) bits |= HD_IMPLAUSIBLE_RATE;
+    }
+    for (j = 0; j < HD_NQ; ++j) {
+        acc = out->A[HD_NY * j] * in->tau_y_d[0];
+        for (i = 1; i < HD_NY; ++i) acc = acc + out->A[i + HD_NY * j] * in->tau_y_d[i];
+        if (fabs(acc) > HD_TAU_MAX[j]) bits |= HD_IMPLAUSIBLE_SETPOINT;
+    }
+    return bits;
+}
+
 /* ---- one step and its checks ----------------------------------------------------------------- */
 static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     HD_OUTPUTS *out = malloc(sizeof *out); /* not initialised: valgrind sees unwritten outputs */
@@ -372,7 +418,6 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     tally(bit_count, status);
     HD_CHECK(status == out->status, "returned status != out->status", status);
     HD_CHECK(status >= 0 && (status & ~HD_ALL_BITS) == 0, "unknown status bits", status);
-    HD_CHECK(!(status & HD_INVALID_PARAMS), "step set INVALID_PARAMS", status);
     HD_CHECK(!(status & HD_NOT_INITIALISED), "NOT_INITIALISED on an initialised controller",
              status);
     HD_CHECK(same(&before, &after) || !(status & HD_HOLDS), "held step changed the state", status);
@@ -382,14 +427,27 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
         HD_CHECK(status == HD_NONFINITE_INPUT, "non-finite input without NONFINITE_INPUT alone",
                  status);
     } else {
+        int untrusted = expected_input_bits(in) | (params_valid(&c->params) ? 0 : HD_INVALID_PARAMS);
         HD_CHECK(!(status & HD_NONFINITE_INPUT), "NONFINITE_INPUT on finite inputs", status);
+        if (untrusted) {
+            HD_CHECK(status == untrusted, "implausible inputs without exactly their bits", status);
+            HD_CHECK(isnan(out->y[0]) && isnan(out->a_ratio),
+                     "implausible inputs: outputs computed", status);
+        } else {
+            int measured = HD_IMPLAUSIBLE_MEASUREMENT | HD_INVALID_PARAMS;
+            int demand = HD_IMPLAUSIBLE_SETPOINT | HD_IMPLAUSIBLE_RATE;
+            HD_CHECK(!(status & measured), "plausible inputs held as implausible", status);
+            HD_CHECK((status & demand) == expected_demand_bits(in, out),
+                     "IMPLAUSIBLE_SETPOINT/RATE are not exactly the demands through A", status);
+        }
     }
     if (status & HD_HOLDS) {
         ++steps_held;
         implausible_moderate += (status & HD_IMPLAUSIBLE_RESULT) && !(status & HD_NONFINITE_RESULT)
                                 && hd_moderate((const double *)in, N_INPUT_DOUBLES);
-        HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT | HD_SATURATED | HD_TASK_SCALED)),
-                 "held step with a limit bit", status);
+        HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT | HD_SATURATED | HD_TASK_SCALED |
+                             HD_CONTACT_LOST)),
+                 "held step with a warning of taken steps", status);
         HD_CHECK(memcmp(out->q_cmd, before.q_cmd, sizeof out->q_cmd) == 0,
                  "held step: q_cmd is not the previous command", status);
         HD_CHECK(hd_all_zero(out->qdot_d, HD_NQ), "held step: qdot_d not zero", status);
@@ -417,6 +475,8 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
         HD_CHECK(!hd_exceeds(out->qdot_d, HD_QDOT_IMPLAUSIBLE, HD_NQ),
                  "taken step: a |qdot_d| above QDOT_IMPLAUSIBLE", status);
         limits_checks(c, &before, out, status);
+        HD_CHECK(((status & HD_CONTACT_LOST) != 0) == !hd_all_zero(out->ydot_cut, HD_NY),
+                 "taken step: CONTACT_LOST is not exactly a ydot_cut != 0", status);
         for (i = 0; i < HD_NQ; ++i) {
             if (fabs(out->qdot_d[i]) > 1e3) {
                 ++taken_fast; /* |qdot_d| > 1e3 rad/s taken: finite, so flagged, not held */
@@ -453,8 +513,34 @@ static int fill_inputs(HD_INPUTS *in, const double q[HD_NQ], const double y_ref[
         int k, n = 1 + hd_int(3);
         for (k = 0; k < n; ++k) x[hd_int(N_INPUT_DOUBLES)] = hd_hostile();
         injected = 1;
+    } else if (hd_chance(p_inject)) { /* at a plausible bound: one double inside or beyond */
+        double *x = (double *)in;
+        int k = hd_int(N_IN_DOUBLES), up = hd_chance(0.5);
+        double end = up ? HD_IN_HI[k] : HD_IN_LO[k];
+        if (isfinite(end)) {
+            x[k] = hd_chance(0.5) ? end : nextafter(end, (up ? 1.0 : -1.0) * INFINITY);
+            ++edge_steps;
+        }
     }
     return injected;
+}
+
+/* c->params written out of range directly (not through set_params): every step is held with
+ * INVALID_PARAMS, nothing computed; the parameters restored, the controller steps again */
+static void tamper_params(HD_CTRL *c, const double q[HD_NQ], const double y_ref[HD_NY]) {
+    HD_PARAMS saved = c->params;
+    HD_INPUTS *in = malloc(sizeof *in);
+    int k, status;
+    mutate_params(&c->params);
+    c->params.period = saved.period;
+    for (k = 0; k < 3 && !params_valid(&c->params); ++k) {
+        (void)fill_inputs(in, q, y_ref, 0.0);
+        status = checked_step(c, in);
+        HD_CHECK(status & HD_INVALID_PARAMS, "a step on out-of-range parameters", status);
+        ++tampered_steps;
+    }
+    c->params = saved;
+    free(in);
 }
 
 /* A controller NAME_init never accepted (zero bytes, a byte pattern or random bytes, then
@@ -603,6 +689,7 @@ int main(int argc, char **argv) {
                 q[j] += d > 0.02 ? 0.02 : d < -0.02 ? -0.02 : d;
             }
             free(in);
+            if (hd_chance(0.003)) tamper_params(c, q, y_ref);
             if (hd_chance(0.02)) try_set_params(c);
             if (hd_chance(0.005)) try_set_state(c);
         }
@@ -630,6 +717,7 @@ int main(int argc, char **argv) {
     printf("limits_saturated %ld\nlimits_scaled %ld\nlimits_direction %ld\n", limits_saturated,
            limits_scaled, limits_direction);
     printf("limits_worst_direction %.3g\n", limits_worst_direction);
+    printf("tampered_steps %ld\nedge_steps %ld\n", tampered_steps, edge_steps);
     printf("violations %ld\n", hd_violations);
     free(params);
     free(c);

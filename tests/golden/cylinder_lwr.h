@@ -49,19 +49,23 @@ typedef double cylinder_lwr_num;
 #define CYLINDER_LWR_SINGULAR_JF 4 /* a task's J_f is near-singular (Hadamard ratio < CYLINDER_LWR_JF_RATIO_TOL) */
 #define CYLINDER_LWR_SINGULAR_A 8 /* A is near rank-deficient (Hadamard ratio < CYLINDER_LWR_A_RATIO_TOL) */
 #define CYLINDER_LWR_NONFINITE_RESULT 16 /* the step gave NaN/Inf (held) */
-#define CYLINDER_LWR_INVALID_PARAMS 32 /* parameters refused: non-finite or out of range */
+#define CYLINDER_LWR_INVALID_PARAMS 32 /* parameters refused: non-finite or out of range (a step: held) */
 #define CYLINDER_LWR_VELOCITY_LIMIT 64 /* a |qdot_d| above its joint's CYLINDER_LWR_QDOT_MAX (the step is taken) */
 #define CYLINDER_LWR_JOINT_LIMIT 128 /* a q_cmd outside CYLINDER_LWR_Q_MIN .. CYLINDER_LWR_Q_MAX (the step is taken) */
 #define CYLINDER_LWR_SATURATED 256 /* a joint held at a bound of the joint limit handling (the step is taken) */
 #define CYLINDER_LWR_TASK_SCALED 512 /* the task slowed down to stay within the joint limits (task_scale < 1) */
 #define CYLINDER_LWR_IMPLAUSIBLE_RESULT 1024 /* a |qdot_d| above CYLINDER_LWR_QDOT_IMPLAUSIBLE (held) */
 #define CYLINDER_LWR_NOT_INITIALISED 2048 /* CYLINDER_LWR_init has not accepted this controller (refused) */
+#define CYLINDER_LWR_IMPLAUSIBLE_MEASUREMENT 4096 /* q or tau_ext outside CYLINDER_LWR_Q_PLAUSIBLE_MIN .. _MAX or CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MIN .. _MAX (held) */
+#define CYLINDER_LWR_IMPLAUSIBLE_SETPOINT 8192 /* y_d outside CYLINDER_LWR_Y_D_PLAUSIBLE_MIN .. _MAX, or joint torques A^T tau_y_d beyond CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX (held) */
+#define CYLINDER_LWR_IMPLAUSIBLE_RATE 16384 /* y_d_dot or C_y tau_y_d_dot beyond what CYLINDER_LWR_QDOT_IMPLAUSIBLE allows through A (held) */
+#define CYLINDER_LWR_CONTACT_LOST 32768 /* a force output reached its travel bound: contact not found or lost (the step is taken, the output holds its position) */
 /* A step with one of these bits is held: it outputs the held q_cmd and zero velocities
  * (qdot_d, ydot_d) and leaves q_cmd and chi_f as they were (the command's velocity, the state
  * the acceleration bound starts from, is 0). SINGULAR_JF/_A, VELOCITY_LIMIT, JOINT_LIMIT,
  * SATURATED and TASK_SCALED alone are warnings. A step refused with NOT_INITIALISED outputs
  * q_cmd = q. */
-#define CYLINDER_LWR_HOLDS 3091
+#define CYLINDER_LWR_HOLDS 31795
 
 /* joint velocity limits [rad/s|m/s] (the URDF's <limit velocity> or the spec's
  * robot.velocity_limits; HUGE_VAL: none): a taken step with |qdot_d[i]| above one has the
@@ -73,6 +77,23 @@ typedef double cylinder_lwr_num;
 /* |qdot_d| [rad/s|m/s] beyond what any limit allows (10 x the velocity limit; 100 for a joint without one): a step
  * with a |qdot_d[i]| above one is held (IMPLAUSIBLE_RESULT), not carried into the state */
 #define CYLINDER_LWR_QDOT_IMPLAUSIBLE {19.1986217719, 19.1986217719, 22.3402144255, 22.3402144255, 35.6047167407, 32.1140582367, 32.1140582367}
+
+/* plausible ranges of the per-step inputs (itasc_spec/model/plausibility.py, docs/c_backend.md;
+ * -/+HUGE_VAL: none): a step with an element outside one is held before anything is
+ * computed, with the bit named beside it; parameters out of their range hold it too
+ * (INVALID_PARAMS: c->params written other than through cylinder_lwr_set_params) */
+/* q: measured joint positions [rad|m] -> CYLINDER_LWR_IMPLAUSIBLE_MEASUREMENT */
+#define CYLINDER_LWR_Q_PLAUSIBLE_MIN {-3.56047167407, -2.51327412287, -3.56047167407, -2.51327412287, -3.56047167407, -2.51327412287, -3.56047167407}
+#define CYLINDER_LWR_Q_PLAUSIBLE_MAX {3.56047167407, 2.51327412287, 3.56047167407, 2.51327412287, 3.56047167407, 2.51327412287, 3.56047167407}
+/* tau_ext: external joint torques acting on the robot [N*m|N] -> CYLINDER_LWR_IMPLAUSIBLE_MEASUREMENT */
+#define CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MIN {-1760, -1760, -1000, -1000, -1000, -380, -380}
+#define CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX {1760, 1760, 1000, 1000, 1000, 380, 380}
+/* y_d: desired outputs [m|rad] -> CYLINDER_LWR_IMPLAUSIBLE_SETPOINT */
+#define CYLINDER_LWR_Y_D_PLAUSIBLE_MIN {-4.7930679775, -78.8888821901, -4.7930679775, -78.8888821901, -78.8888821901, -78.8888821901}
+#define CYLINDER_LWR_Y_D_PLAUSIBLE_MAX {4.7930679775, 78.8888821901, 4.7930679775, 78.8888821901, 78.8888821901, 78.8888821901}
+/* through A, after the kernel (held): the joint torques A^T tau_y_d of a force set-point beyond
+ * TAU_EXT_PLAUSIBLE_MAX (IMPLAUSIBLE_SETPOINT), and an output rate |y_d_dot[i]| or
+ * |(C_y tau_y_d_dot)[i]| beyond sum_j |A[i,j]| QDOT_IMPLAUSIBLE[j] (IMPLAUSIBLE_RATE) */
 
 /* joint position limits [rad|m] (the URDF's <limit lower upper>; -/+HUGE_VAL: none): a taken
  * step whose q_cmd leaves them has the JOINT_LIMIT bit. */
@@ -139,6 +160,7 @@ typedef struct {
     cylinder_lwr_num a_ratio; /* Hadamard ratio sqrt(det G / prod G_ii) of the rows of A, G = A W_q^-1 A^T: 0 singular [1] */
     cylinder_lwr_num task_scale; /* task scaling s of the joint limit handling: 1 the whole of ydot_d, < 1 slowed along its direction so that every joint stays within its bounds [1] */
     cylinder_lwr_num saturation[CYLINDER_LWR_NQ]; /* per joint: +1 held at its upper velocity bound, -1 at its lower, 0 free [1] */
+    cylinder_lwr_num ydot_cut[CYLINDER_LWR_NY]; /* output velocity the travel bounds took from the force branch (CONTACT_LOST) [m/s|rad/s] */
     int status; /* CYLINDER_LWR_OK or a combination of the status bits */
 } cylinder_lwr_outputs;
 

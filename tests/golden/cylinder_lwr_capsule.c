@@ -247,6 +247,7 @@ static void cylinder_lwr_bind(cylinder_lwr_controller *c, const cylinder_lwr_inp
     c->res[11] = &out->a_ratio;
     c->res[12] = &out->task_scale;
     c->res[13] = out->saturation;
+    c->res[14] = out->ydot_cut;
 }
 
 /* status bits of a kernel result in out */
@@ -349,6 +350,90 @@ static int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num
     return out;
 }
 
+/* 1 if some x[i] is below lo[i] or above hi[i] (NaN is not) */
+int cylinder_lwr_outside(const cylinder_lwr_num *x, const cylinder_lwr_num *lo, const cylinder_lwr_num *hi, int n);
+int cylinder_lwr_outside(const cylinder_lwr_num *x, const cylinder_lwr_num *lo, const cylinder_lwr_num *hi, int n) {
+    int i, out = 0;
+    for (i = 0; i < n; ++i) {
+        out |= x[i] < lo[i] || x[i] > hi[i];
+    }
+    return out;
+}
+
+/* status bits of finite inputs that cannot be trusted: outside their plausible ranges, or
+ * parameters out of range (checked before the kernel runs) */
+int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cylinder_lwr_inputs *in);
+int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cylinder_lwr_inputs *in) {
+    int status = CYLINDER_LWR_OK;
+    {
+        const cylinder_lwr_num lo[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_PLAUSIBLE_MIN;
+        const cylinder_lwr_num hi[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_PLAUSIBLE_MAX;
+        if (cylinder_lwr_outside(in->q, lo, hi, CYLINDER_LWR_NQ)) {
+            status |= CYLINDER_LWR_IMPLAUSIBLE_MEASUREMENT;
+        }
+    }
+    {
+        const cylinder_lwr_num lo[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MIN;
+        const cylinder_lwr_num hi[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
+        if (cylinder_lwr_outside(in->tau_ext, lo, hi, CYLINDER_LWR_NQ)) {
+            status |= CYLINDER_LWR_IMPLAUSIBLE_MEASUREMENT;
+        }
+    }
+    {
+        const cylinder_lwr_num lo[CYLINDER_LWR_NY] = CYLINDER_LWR_Y_D_PLAUSIBLE_MIN;
+        const cylinder_lwr_num hi[CYLINDER_LWR_NY] = CYLINDER_LWR_Y_D_PLAUSIBLE_MAX;
+        if (cylinder_lwr_outside(in->y_d, lo, hi, CYLINDER_LWR_NY)) {
+            status |= CYLINDER_LWR_IMPLAUSIBLE_SETPOINT;
+        }
+    }
+    if (cylinder_lwr_params_refusal(&c->params, 0) >= 0) {
+        status |= CYLINDER_LWR_INVALID_PARAMS;
+    }
+    return status;
+}
+
+/* status bits of set-points that demand more of the joints than is plausible, through the
+ * kernel's A (NY x NQ) and C_y, column-major: sums in the order of the model's rules */
+int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outputs *out);
+int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outputs *out) {
+    const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
+    const cylinder_lwr_num tau_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
+    cylinder_lwr_num reach[CYLINDER_LWR_NY]; /* the largest |ydot_i| the joints give at QDOT_IMPLAUSIBLE */
+    cylinder_lwr_num acc;
+    int i, j, status = CYLINDER_LWR_OK;
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        acc = fabs(out->A[i]) * qdot_implausible[0];
+        for (j = 1; j < CYLINDER_LWR_NQ; ++j) {
+            acc = acc + fabs(out->A[i + CYLINDER_LWR_NY * j]) * qdot_implausible[j];
+        }
+        reach[i] = acc;
+    }
+    for (j = 0; j < CYLINDER_LWR_NQ; ++j) { /* the joint torques A^T tau_y_d */
+        acc = out->A[CYLINDER_LWR_NY * j] * in->tau_y_d[0];
+        for (i = 1; i < CYLINDER_LWR_NY; ++i) {
+            acc = acc + out->A[i + CYLINDER_LWR_NY * j] * in->tau_y_d[i];
+        }
+        if (fabs(acc) > tau_max[j]) {
+            status |= CYLINDER_LWR_IMPLAUSIBLE_SETPOINT;
+        }
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        if (fabs(in->y_d_dot[i]) > reach[i]) {
+            status |= CYLINDER_LWR_IMPLAUSIBLE_RATE;
+        }
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) { /* the output rates C_y tau_y_d_dot */
+        acc = out->C_y[i] * in->tau_y_d_dot[0];
+        for (j = 1; j < CYLINDER_LWR_NY; ++j) {
+            acc = acc + out->C_y[i + CYLINDER_LWR_NY * j] * in->tau_y_d_dot[j];
+        }
+        if (fabs(acc) > reach[i]) {
+            status |= CYLINDER_LWR_IMPLAUSIBLE_RATE;
+        }
+    }
+    return status;
+}
+
 /* the outputs a held or refused step does not compute: NaN */
 static void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
     int i;
@@ -377,6 +462,9 @@ static void cylinder_lwr_not_computed(cylinder_lwr_outputs *out) {
     out->task_scale = (cylinder_lwr_num)NAN;
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         out->saturation[i] = (cylinder_lwr_num)NAN;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        out->ydot_cut[i] = (cylinder_lwr_num)NAN;
     }
     (void)i;
 }
@@ -473,11 +561,22 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
         out->status = CYLINDER_LWR_NONFINITE_INPUT;
         return out->status;
     }
+    status = cylinder_lwr_implausible_inputs(c, in);
+    if (status != CYLINDER_LWR_OK) { /* finite but not to be trusted: nothing computed */
+        cylinder_lwr_hold(c, out);
+        cylinder_lwr_not_computed(out);
+        out->status = status;
+        return status;
+    }
     cylinder_lwr_bind(c, in, out);
     (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
     status = cylinder_lwr_check(out);
     if (cylinder_lwr_beyond(out->qdot_d, qdot_implausible, CYLINDER_LWR_NQ)) {
         status |= CYLINDER_LWR_IMPLAUSIBLE_RESULT; /* beyond what any limit allows: not taken */
+    }
+    if (cylinder_lwr_finite(out->A, CYLINDER_LWR_NY * CYLINDER_LWR_NQ) &
+        cylinder_lwr_finite(out->C_y, CYLINDER_LWR_NY * CYLINDER_LWR_NY)) {
+        status |= cylinder_lwr_demands(in, out); /* through a finite A only: else NONFINITE_RESULT */
     }
     if (status & CYLINDER_LWR_HOLDS) {
         cylinder_lwr_hold(c, out);
@@ -503,6 +602,11 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
         for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
             c->chi_f[i] = out->chi_f[i];
         }
+        for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+            if (out->ydot_cut[i] != 0) {
+                status |= CYLINDER_LWR_CONTACT_LOST;
+            }
+        }
     }
     for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
         c->qdot_d[i] = out->qdot_d[i]; /* taken: the command's velocity; held: 0 */
@@ -526,6 +630,7 @@ int cylinder_lwr_eval(cylinder_lwr_controller *c, const cylinder_lwr_num *const 
     c->res[11] = res[11];
     c->res[12] = res[12];
     c->res[13] = res[13];
+    c->res[14] = res[14];
     return cylinder_lwr_kernel(arg, c->res, c->iw, c->w);
 }
 

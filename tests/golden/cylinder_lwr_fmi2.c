@@ -22,8 +22,8 @@
 #include "cylinder_lwr.h"
 
 #define CYLINDER_LWR_FMU_GUID "{<guid>}"
-#define CYLINDER_LWR_FMU_NREAL 271u /* Real value references 0 ... NREAL-1 */
-#define CYLINDER_LWR_FMU_STATUS_VR 271u /* the Integer output status */
+#define CYLINDER_LWR_FMU_NREAL 277u /* Real value references 0 ... NREAL-1 */
+#define CYLINDER_LWR_FMU_STATUS_VR 277u /* the Integer output status */
 #define CYLINDER_LWR_FMU_STEP_TOL 1e-06 /* |h - n period| <= STEP_TOL period: n periods */
 #define CYLINDER_LWR_FMU_MAX_STEPS 1000 /* periods in one fmi2DoStep at most */
 /* fmi2DoStep's currentCommunicationPoint must be the FMU's time within
@@ -116,14 +116,15 @@ static const cylinder_lwr_fmu_block cylinder_lwr_blocks[] = {
     {"a_ratio", 192u, 1u, 1u, 1, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.a_ratio)},
     {"task_scale", 193u, 1u, 1u, 1, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.task_scale)},
     {"saturation", 194u, 7u, 7u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.saturation)},
-    {"w", 201u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.w)},
-    {"kp", 207u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.kp)},
-    {"conflict_weights", 213u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.conflict_weights)},
-    {"joint_stiffness", 219u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_stiffness)},
-    {"joint_weights", 226u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_weights)},
-    {"damping", 233u, 1u, 1u, 1, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.damping)},
-    {"period", 234u, 1u, 1u, 1, CYLINDER_LWR_B_FIXED, offsetof(cylinder_lwr_fmu, params.period)},
-    {"compliance_cylinder", 235u, 36u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.compliance_cylinder)},
+    {"ydot_cut", 201u, 6u, 6u, 0, CYLINDER_LWR_B_OUTPUT, offsetof(cylinder_lwr_fmu, out.ydot_cut)},
+    {"w", 207u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.w)},
+    {"kp", 213u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.kp)},
+    {"conflict_weights", 219u, 6u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.conflict_weights)},
+    {"joint_stiffness", 225u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_stiffness)},
+    {"joint_weights", 232u, 7u, 7u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.joint_weights)},
+    {"damping", 239u, 1u, 1u, 1, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.damping)},
+    {"period", 240u, 1u, 1u, 1, CYLINDER_LWR_B_FIXED, offsetof(cylinder_lwr_fmu, params.period)},
+    {"compliance_cylinder", 241u, 36u, 6u, 0, CYLINDER_LWR_B_TUNABLE, offsetof(cylinder_lwr_fmu, params.compliance_cylinder)},
 };
 
 static const char *const cylinder_lwr_log_names[CYLINDER_LWR_N_LOG] = {
@@ -191,9 +192,9 @@ static const unsigned char cylinder_lwr_block_of[CYLINDER_LWR_FMU_NREAL] = {
     14, 14, 14, 14, 14, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15,
     15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 16,
     17, 18, 19, 19, 19, 19, 19, 19, 19, 20, 20, 20, 20, 20, 20, 21, 21, 21, 21, 21, 21, 22, 22, 22,
-    22, 22, 22, 23, 23, 23, 23, 23, 23, 23, 24, 24, 24, 24, 24, 24, 24, 25, 26, 27, 27, 27, 27, 27,
-    27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27, 27,
-    27, 27, 27, 27, 27, 27, 27,
+    22, 22, 22, 23, 23, 23, 23, 23, 23, 24, 24, 24, 24, 24, 24, 24, 25, 25, 25, 25, 25, 25, 25, 26,
+    27, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28,
+    28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28, 28,
 };
 
 static const cylinder_lwr_fmu_block *cylinder_lwr_block(fmi2ValueReference vr) {
@@ -298,6 +299,22 @@ static void cylinder_lwr_status_text(char *buf, size_t n, int status) {
         int k = snprintf(buf + used, n - used, "%sNOT_INITIALISED", used ? "|" : "");
         used += k > 0 ? (size_t)k : 0u;
     }
+    if ((status & 4096) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sIMPLAUSIBLE_MEASUREMENT", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
+    if ((status & 8192) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sIMPLAUSIBLE_SETPOINT", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
+    if ((status & 16384) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sIMPLAUSIBLE_RATE", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
+    if ((status & 32768) && used < n) {
+        int k = snprintf(buf + used, n - used, "%sCONTACT_LOST", used ? "|" : "");
+        used += k > 0 ? (size_t)k : 0u;
+    }
     if (used == 0 && n > 2) {
         (void)snprintf(buf, n, "OK");
     }
@@ -326,7 +343,7 @@ static void cylinder_lwr_defaults(cylinder_lwr_fmu *s) {
 /* cylinder_lwr_init from the parameters and the input q; outputs describe the initial state */
 static fmi2Status cylinder_lwr_initialize(cylinder_lwr_fmu *s) {
     int i, status;
-    char bits[128];
+    char bits[320]; /* every status name, "|"-separated */
     status = cylinder_lwr_init(&s->c, &s->params, s->in.q);
     if (status & (CYLINDER_LWR_INVALID_PARAMS | CYLINDER_LWR_NONFINITE_INPUT)) {
         cylinder_lwr_status_text(bits, sizeof bits, status);
@@ -974,7 +991,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     cylinder_lwr_fmu *s = (cylinder_lwr_fmu *)c;
     double period, n, steps, k;
     int status = 0, held;
-    char bits[128];
+    char bits[320]; /* every status name, "|"-separated */
     (void)noSetFMUStatePriorToCurrentPoint;
     if (s == NULL || !cylinder_lwr_allowed(s, "fmi2DoStep", CYLINDER_LWR_M_STEP)) {
         return fmi2Error;

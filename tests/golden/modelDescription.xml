@@ -1903,641 +1903,695 @@
     </ScalarVariable>
     <!-- 202 -->
     <ScalarVariable
-      name="w[1]"
+      name="ydot_cut[1]"
       valueReference="201"
+      causality="output"
+      variability="discrete"
+      description="output velocity the travel bounds took from the force branch (CONTACT_LOST): cyl.h">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 203 -->
+    <ScalarVariable
+      name="ydot_cut[2]"
+      valueReference="202"
+      causality="output"
+      variability="discrete"
+      description="output velocity the travel bounds took from the force branch (CONTACT_LOST): cyl.theta">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- 204 -->
+    <ScalarVariable
+      name="ydot_cut[3]"
+      valueReference="203"
+      causality="output"
+      variability="discrete"
+      description="output velocity the travel bounds took from the force branch (CONTACT_LOST): cyl.r">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 205 -->
+    <ScalarVariable
+      name="ydot_cut[4]"
+      valueReference="204"
+      causality="output"
+      variability="discrete"
+      description="output velocity the travel bounds took from the force branch (CONTACT_LOST): cyl.alpha">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- 206 -->
+    <ScalarVariable
+      name="ydot_cut[5]"
+      valueReference="205"
+      causality="output"
+      variability="discrete"
+      description="output velocity the travel bounds took from the force branch (CONTACT_LOST): cyl.beta">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- 207 -->
+    <ScalarVariable
+      name="ydot_cut[6]"
+      valueReference="206"
+      causality="output"
+      variability="discrete"
+      description="output velocity the travel bounds took from the force branch (CONTACT_LOST): cyl.gamma">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- 208 -->
+    <ScalarVariable
+      name="w[1]"
+      valueReference="207"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.h">
       <Real start="0.8" unit="1"/>
     </ScalarVariable>
-    <!-- 203 -->
+    <!-- 209 -->
     <ScalarVariable
       name="w[2]"
-      valueReference="202"
+      valueReference="208"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.theta">
       <Real start="0.8" unit="1"/>
     </ScalarVariable>
-    <!-- 204 -->
+    <!-- 210 -->
     <ScalarVariable
       name="w[3]"
-      valueReference="203"
+      valueReference="209"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.r">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 205 -->
+    <!-- 211 -->
     <ScalarVariable
       name="w[4]"
-      valueReference="204"
+      valueReference="210"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.alpha">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 206 -->
+    <!-- 212 -->
     <ScalarVariable
       name="w[5]"
-      valueReference="205"
+      valueReference="211"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.beta">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 207 -->
+    <!-- 213 -->
     <ScalarVariable
       name="w[6]"
-      valueReference="206"
+      valueReference="212"
       causality="parameter"
       variability="tunable"
       description="mode weights of eq. 24: 0 position, (0,1) impedance, 1 force: cyl.gamma">
       <Real start="0" unit="1"/>
     </ScalarVariable>
-    <!-- 208 -->
+    <!-- 214 -->
     <ScalarVariable
       name="kp[1]"
-      valueReference="207"
+      valueReference="213"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.h">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 209 -->
+    <!-- 215 -->
     <ScalarVariable
       name="kp[2]"
-      valueReference="208"
+      valueReference="214"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.theta">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 210 -->
+    <!-- 216 -->
     <ScalarVariable
       name="kp[3]"
-      valueReference="209"
+      valueReference="215"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.r">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 211 -->
+    <!-- 217 -->
     <ScalarVariable
       name="kp[4]"
-      valueReference="210"
+      valueReference="216"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.alpha">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 212 -->
+    <!-- 218 -->
     <ScalarVariable
       name="kp[5]"
-      valueReference="211"
+      valueReference="217"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.beta">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 213 -->
+    <!-- 219 -->
     <ScalarVariable
       name="kp[6]"
-      valueReference="212"
+      valueReference="218"
       causality="parameter"
       variability="tunable"
       description="feedback gains K_p: cyl.gamma">
       <Real start="5" unit="1/s"/>
     </ScalarVariable>
-    <!-- 214 -->
+    <!-- 220 -->
     <ScalarVariable
       name="conflict_weights[1]"
-      valueReference="213"
+      valueReference="219"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.h">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 215 -->
+    <!-- 221 -->
     <ScalarVariable
       name="conflict_weights[2]"
-      valueReference="214"
+      valueReference="220"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.theta">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 216 -->
+    <!-- 222 -->
     <ScalarVariable
       name="conflict_weights[3]"
-      valueReference="215"
+      valueReference="221"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.r">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 217 -->
+    <!-- 223 -->
     <ScalarVariable
       name="conflict_weights[4]"
-      valueReference="216"
+      valueReference="222"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.alpha">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 218 -->
+    <!-- 224 -->
     <ScalarVariable
       name="conflict_weights[5]"
-      valueReference="217"
+      valueReference="223"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.beta">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 219 -->
+    <!-- 225 -->
     <ScalarVariable
       name="conflict_weights[6]"
-      valueReference="218"
+      valueReference="224"
       causality="parameter"
       variability="tunable"
       description="W_y of the solver: cyl.gamma">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 220 -->
+    <!-- 226 -->
     <ScalarVariable
       name="joint_stiffness[1]"
-      valueReference="219"
+      valueReference="225"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_1">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 221 -->
+    <!-- 227 -->
     <ScalarVariable
       name="joint_stiffness[2]"
-      valueReference="220"
+      valueReference="226"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_2">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 222 -->
+    <!-- 228 -->
     <ScalarVariable
       name="joint_stiffness[3]"
-      valueReference="221"
+      valueReference="227"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_3">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 223 -->
+    <!-- 229 -->
     <ScalarVariable
       name="joint_stiffness[4]"
-      valueReference="222"
+      valueReference="228"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_4">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 224 -->
+    <!-- 230 -->
     <ScalarVariable
       name="joint_stiffness[5]"
-      valueReference="223"
+      valueReference="229"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_5">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 225 -->
+    <!-- 231 -->
     <ScalarVariable
       name="joint_stiffness[6]"
-      valueReference="224"
+      valueReference="230"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_6">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 226 -->
+    <!-- 232 -->
     <ScalarVariable
       name="joint_stiffness[7]"
-      valueReference="225"
+      valueReference="231"
       causality="parameter"
       variability="tunable"
       description="K_q of the joint impedance (eq. 12): lwr_joint_7">
       <Real start="1000" unit="N.m/rad"/>
     </ScalarVariable>
-    <!-- 227 -->
+    <!-- 233 -->
     <ScalarVariable
       name="joint_weights[1]"
-      valueReference="226"
+      valueReference="232"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_1">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 228 -->
+    <!-- 234 -->
     <ScalarVariable
       name="joint_weights[2]"
-      valueReference="227"
+      valueReference="233"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_2">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 229 -->
+    <!-- 235 -->
     <ScalarVariable
       name="joint_weights[3]"
-      valueReference="228"
+      valueReference="234"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_3">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 230 -->
+    <!-- 236 -->
     <ScalarVariable
       name="joint_weights[4]"
-      valueReference="229"
+      valueReference="235"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_4">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 231 -->
+    <!-- 237 -->
     <ScalarVariable
       name="joint_weights[5]"
-      valueReference="230"
+      valueReference="236"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_5">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 232 -->
+    <!-- 238 -->
     <ScalarVariable
       name="joint_weights[6]"
-      valueReference="231"
+      valueReference="237"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_6">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 233 -->
+    <!-- 239 -->
     <ScalarVariable
       name="joint_weights[7]"
-      valueReference="232"
+      valueReference="238"
       causality="parameter"
       variability="tunable"
       description="W_q of the solver: lwr_joint_7">
       <Real start="1" unit="1"/>
     </ScalarVariable>
-    <!-- 234 -->
+    <!-- 240 -->
     <ScalarVariable
       name="damping"
-      valueReference="233"
+      valueReference="239"
       causality="parameter"
       variability="tunable"
       description="solver damping lambda">
       <Real start="0.01" unit="1"/>
     </ScalarVariable>
-    <!-- 235 -->
+    <!-- 241 -->
     <ScalarVariable
       name="period"
-      valueReference="234"
+      valueReference="240"
       causality="parameter"
       variability="fixed"
       description="controller period">
       <Real start="0.001" unit="s"/>
     </ScalarVariable>
-    <!-- 236 -->
+    <!-- 242 -->
     <ScalarVariable
       name="compliance_cylinder[1,1]"
-      valueReference="235"
+      valueReference="241"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per f_x">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 237 -->
+    <!-- 243 -->
     <ScalarVariable
       name="compliance_cylinder[1,2]"
-      valueReference="241"
+      valueReference="247"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per f_y">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 238 -->
+    <!-- 244 -->
     <ScalarVariable
       name="compliance_cylinder[1,3]"
-      valueReference="247"
+      valueReference="253"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per f_z">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 239 -->
+    <!-- 245 -->
     <ScalarVariable
       name="compliance_cylinder[1,4]"
-      valueReference="253"
+      valueReference="259"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per m_x">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 240 -->
+    <!-- 246 -->
     <ScalarVariable
       name="compliance_cylinder[1,5]"
-      valueReference="259"
+      valueReference="265"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per m_y">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 241 -->
+    <!-- 247 -->
     <ScalarVariable
       name="compliance_cylinder[1,6]"
-      valueReference="265"
+      valueReference="271"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_x per m_z">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 242 -->
+    <!-- 248 -->
     <ScalarVariable
       name="compliance_cylinder[2,1]"
-      valueReference="236"
+      valueReference="242"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per f_x">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 243 -->
+    <!-- 249 -->
     <ScalarVariable
       name="compliance_cylinder[2,2]"
-      valueReference="242"
+      valueReference="248"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per f_y">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 244 -->
+    <!-- 250 -->
     <ScalarVariable
       name="compliance_cylinder[2,3]"
-      valueReference="248"
+      valueReference="254"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per f_z">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 245 -->
+    <!-- 251 -->
     <ScalarVariable
       name="compliance_cylinder[2,4]"
-      valueReference="254"
+      valueReference="260"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per m_x">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 246 -->
+    <!-- 252 -->
     <ScalarVariable
       name="compliance_cylinder[2,5]"
-      valueReference="260"
+      valueReference="266"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per m_y">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 247 -->
+    <!-- 253 -->
     <ScalarVariable
       name="compliance_cylinder[2,6]"
-      valueReference="266"
+      valueReference="272"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_y per m_z">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 248 -->
+    <!-- 254 -->
     <ScalarVariable
       name="compliance_cylinder[3,1]"
-      valueReference="237"
+      valueReference="243"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per f_x">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 249 -->
+    <!-- 255 -->
     <ScalarVariable
       name="compliance_cylinder[3,2]"
-      valueReference="243"
+      valueReference="249"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per f_y">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 250 -->
+    <!-- 256 -->
     <ScalarVariable
       name="compliance_cylinder[3,3]"
-      valueReference="249"
+      valueReference="255"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per f_z">
       <Real start="0" unit="m/N"/>
     </ScalarVariable>
-    <!-- 251 -->
+    <!-- 257 -->
     <ScalarVariable
       name="compliance_cylinder[3,4]"
-      valueReference="255"
+      valueReference="261"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per m_x">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 252 -->
+    <!-- 258 -->
     <ScalarVariable
       name="compliance_cylinder[3,5]"
-      valueReference="261"
+      valueReference="267"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per m_y">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 253 -->
+    <!-- 259 -->
     <ScalarVariable
       name="compliance_cylinder[3,6]"
-      valueReference="267"
+      valueReference="273"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: d_z per m_z">
       <Real start="0" unit="1/N"/>
     </ScalarVariable>
-    <!-- 254 -->
+    <!-- 260 -->
     <ScalarVariable
       name="compliance_cylinder[4,1]"
-      valueReference="238"
+      valueReference="244"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per f_x">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 255 -->
+    <!-- 261 -->
     <ScalarVariable
       name="compliance_cylinder[4,2]"
-      valueReference="244"
+      valueReference="250"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per f_y">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 256 -->
+    <!-- 262 -->
     <ScalarVariable
       name="compliance_cylinder[4,3]"
-      valueReference="250"
+      valueReference="256"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per f_z">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 257 -->
+    <!-- 263 -->
     <ScalarVariable
       name="compliance_cylinder[4,4]"
-      valueReference="256"
+      valueReference="262"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per m_x">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 258 -->
+    <!-- 264 -->
     <ScalarVariable
       name="compliance_cylinder[4,5]"
-      valueReference="262"
+      valueReference="268"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per m_y">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 259 -->
+    <!-- 265 -->
     <ScalarVariable
       name="compliance_cylinder[4,6]"
-      valueReference="268"
+      valueReference="274"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_x per m_z">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 260 -->
+    <!-- 266 -->
     <ScalarVariable
       name="compliance_cylinder[5,1]"
-      valueReference="239"
+      valueReference="245"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per f_x">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 261 -->
+    <!-- 267 -->
     <ScalarVariable
       name="compliance_cylinder[5,2]"
-      valueReference="245"
+      valueReference="251"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per f_y">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 262 -->
+    <!-- 268 -->
     <ScalarVariable
       name="compliance_cylinder[5,3]"
-      valueReference="251"
+      valueReference="257"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per f_z">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 263 -->
+    <!-- 269 -->
     <ScalarVariable
       name="compliance_cylinder[5,4]"
-      valueReference="257"
+      valueReference="263"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per m_x">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 264 -->
+    <!-- 270 -->
     <ScalarVariable
       name="compliance_cylinder[5,5]"
-      valueReference="263"
+      valueReference="269"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per m_y">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 265 -->
+    <!-- 271 -->
     <ScalarVariable
       name="compliance_cylinder[5,6]"
-      valueReference="269"
+      valueReference="275"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_y per m_z">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 266 -->
+    <!-- 272 -->
     <ScalarVariable
       name="compliance_cylinder[6,1]"
-      valueReference="240"
+      valueReference="246"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per f_x">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 267 -->
+    <!-- 273 -->
     <ScalarVariable
       name="compliance_cylinder[6,2]"
-      valueReference="246"
+      valueReference="252"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per f_y">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 268 -->
+    <!-- 274 -->
     <ScalarVariable
       name="compliance_cylinder[6,3]"
-      valueReference="252"
+      valueReference="258"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per f_z">
       <Real start="0" unit="rad/N"/>
     </ScalarVariable>
-    <!-- 269 -->
+    <!-- 275 -->
     <ScalarVariable
       name="compliance_cylinder[6,4]"
-      valueReference="258"
+      valueReference="264"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per m_x">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 270 -->
+    <!-- 276 -->
     <ScalarVariable
       name="compliance_cylinder[6,5]"
-      valueReference="264"
+      valueReference="270"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per m_y">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 271 -->
+    <!-- 277 -->
     <ScalarVariable
       name="compliance_cylinder[6,6]"
-      valueReference="270"
+      valueReference="276"
       causality="parameter"
       variability="tunable"
       description="compliance of object 'cylinder', expressed/applied in its frame: phi_z per m_z">
       <Real start="0" unit="rad/(N.m)"/>
     </ScalarVariable>
-    <!-- 272 -->
+    <!-- 278 -->
     <ScalarVariable
       name="status"
-      valueReference="271"
+      valueReference="277"
       causality="output"
       variability="discrete"
-      description="status bits of the last controller step(s), or-ed over one fmi2DoStep: 1 NONFINITE_INPUT, 2 CLOSURE_NOT_CONVERGED, 4 SINGULAR_JF, 8 SINGULAR_A, 16 NONFINITE_RESULT, 32 INVALID_PARAMS, 64 VELOCITY_LIMIT, 128 JOINT_LIMIT, 256 SATURATED, 512 TASK_SCALED, 1024 IMPLAUSIBLE_RESULT, 2048 NOT_INITIALISED">
+      description="status bits of the last controller step(s), or-ed over one fmi2DoStep: 1 NONFINITE_INPUT, 2 CLOSURE_NOT_CONVERGED, 4 SINGULAR_JF, 8 SINGULAR_A, 16 NONFINITE_RESULT, 32 INVALID_PARAMS, 64 VELOCITY_LIMIT, 128 JOINT_LIMIT, 256 SATURATED, 512 TASK_SCALED, 1024 IMPLAUSIBLE_RESULT, 2048 NOT_INITIALISED, 4096 IMPLAUSIBLE_MEASUREMENT, 8192 IMPLAUSIBLE_SETPOINT, 16384 IMPLAUSIBLE_RATE, 32768 CONTACT_LOST">
       <Integer/>
     </ScalarVariable>
   </ModelVariables>
@@ -2707,7 +2761,13 @@
       <Unknown index="199" dependencies=""/>
       <Unknown index="200" dependencies=""/>
       <Unknown index="201" dependencies=""/>
-      <Unknown index="272" dependencies=""/>
+      <Unknown index="202" dependencies=""/>
+      <Unknown index="203" dependencies=""/>
+      <Unknown index="204" dependencies=""/>
+      <Unknown index="205" dependencies=""/>
+      <Unknown index="206" dependencies=""/>
+      <Unknown index="207" dependencies=""/>
+      <Unknown index="278" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="39"/>
@@ -2873,7 +2933,13 @@
       <Unknown index="199"/>
       <Unknown index="200"/>
       <Unknown index="201"/>
-      <Unknown index="272"/>
+      <Unknown index="202"/>
+      <Unknown index="203"/>
+      <Unknown index="204"/>
+      <Unknown index="205"/>
+      <Unknown index="206"/>
+      <Unknown index="207"/>
+      <Unknown index="278"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
