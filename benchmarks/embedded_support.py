@@ -194,7 +194,7 @@ FLOAT_BOUNDS: dict[str, dict[str, float]] = {
     "one_step": {
         **dict.fromkeys(("q_cmd_next", "chi_f", "y", "J_vkc"), 1e-6),
         **dict.fromkeys(("C_y", "A"), 5e-6),
-        **dict.fromkeys(("ydot_d", "tau_y"), 3e-5),
+        **dict.fromkeys(("ydot_d", "tau_y", "ydot_cut"), 3e-5),
         # the limit handling (issue 11) at random states, most of them saturated: qdot_d (worst
         # 1.1e-4 over the tests' 300 states after issue 14's kernel); the saturation mask where
         # it differs, the joints' velocities (at a bound within rounding)
@@ -207,7 +207,7 @@ FLOAT_BOUNDS: dict[str, dict[str, float]] = {
     "closed_loop": {
         **dict.fromkeys(("q_cmd_next", "chi_f", "y", "J_vkc", "C_y", "A", "jf_ratio"), 5e-6),
         **dict.fromkeys(("tau_y", "a_ratio"), 2e-5),
-        **dict.fromkeys(("qdot_d", "ydot_d"), 2e-4),
+        **dict.fromkeys(("qdot_d", "ydot_d", "ydot_cut"), 2e-4),
         "task_scale": 1e-6,  # no bound is active there: s = 1 in both
         "saturation": 1e-6,  # … and no joint saturated (a mask that differs differs by 1)
         "closure_residual": 1e-6,

@@ -99,8 +99,9 @@ def test_an_absurd_torque_sample_is_held_and_the_next_good_one_continues(built_o
     before = (c.q_cmd, c.chi_f)
     out = c.step(q0, bad, y)
     status = Status(int(out["status"]))
-    assert status & Status.IMPLAUSIBLE_RESULT and status & HOLDS, status
-    assert not status & (Status.VELOCITY_LIMIT | Status.JOINT_LIMIT)
+    # beyond 10 x the joint's effort limit: held before the kernel runs, the cause named
+    assert status == Status.IMPLAUSIBLE_MEASUREMENT and status & HOLDS, status
+    assert np.isnan(out["y"]).all() and np.isnan(out["A"]).all()
     np.testing.assert_array_equal(out["q_cmd_next"], before[0])
     np.testing.assert_array_equal(out["qdot_d"], 0.0)
     np.testing.assert_array_equal(c.q_cmd, before[0])
@@ -116,8 +117,10 @@ def test_an_absurd_torque_sample_is_held_and_the_next_good_one_continues(built_o
 
 
 def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit(built_off) -> None:  # type: ignore[no-untyped-def]
-    """Over torque samples from 1 to 1e300 N.m: the bit is set exactly when the kernel's
-    |qdot_d| (the stateless call) passes the bound on some joint, and then the step is held."""
+    """Over set-points far within their plausible ranges (solver.limits: off, where nothing
+    slows the step down): the bit is set exactly when the kernel's |qdot_d| (the stateless
+    call) passes the bound on some joint, and then the step is held; torques beyond the
+    plausible ones are held before (IMPLAUSIBLE_MEASUREMENT)."""
     model, lib = built_off
     bound = implausible_bound(lib)
     assert np.all(np.isfinite(bound)) and np.all(bound > 10.0)
@@ -126,20 +129,28 @@ def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit(built_o
     seen = {True: 0, False: 0}
     for k in range(300):
         state = random_state(model, problem, rng)
-        state["tau_ext"] = state["tau_ext"] * 10.0 ** rng.uniform(0, 300 if k % 3 else 4)
+        if k % 4 == 0:  # beyond the plausible torques: held before the kernel runs
+            state["tau_ext"] = state["tau_ext"] * 10.0 ** rng.uniform(3, 30)
+        else:  # plausible, and set-points far within their ranges: |qdot_d| of any size
+            angle = np.array([not r.linear for r in model.rows])  # a rotation: up to 31 rad
+            state["y_d"] = state["y_d"] * np.where(angle, 10.0 ** rng.uniform(0, 1.5, model.m), 1)
         params = {n: state[n] for n in lib.controller().params}
         c = lib.controller(params)
         c.set_state(state["q_cmd"], state["chi_f_guess"])
         raw = lib(**state)
         out = c.step(*(state[n] for n in STEP_IN))
         status = Status(int(out["status"]))
+        if k % 4 == 0:
+            assert status == Status.IMPLAUSIBLE_MEASUREMENT, (k, status)
+            np.testing.assert_array_equal(out["q_cmd_next"], state["q_cmd"])
+            continue
         finite = np.all(np.isfinite(raw["qdot_d"]))
         beyond = bool(finite and np.any(np.abs(raw["qdot_d"].ravel()) > bound))
         if not finite or status & (Status.CLOSURE_NOT_CONVERGED | Status.NONFINITE_RESULT):
             continue
         seen[beyond] += 1
         assert bool(status & Status.IMPLAUSIBLE_RESULT) == beyond, (k, status)
-        if beyond:
+        if status & HOLDS:  # beyond, or a set-point rate or force beyond what A allows
             np.testing.assert_array_equal(out["q_cmd_next"], state["q_cmd"])
         else:
             np.testing.assert_array_equal(out["q_cmd_next"], raw["q_cmd_next"].ravel())

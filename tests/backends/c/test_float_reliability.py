@@ -172,7 +172,7 @@ def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit_in_floa
     built_off,
 ) -> None:  # type: ignore[no-untyped-def]
     """NAME_QDOT_IMPLAUSIBLE holds the float values of 10 x the limits (the manifest says which);
-    over torque samples from 1 to 1e30 N.m the bit is set exactly when the stateless call's
+    over set-points far within their ranges the bit is set exactly when the stateless call's
     |qdot_d| passes one, and such a step is held."""
     model, lib = built_off
     limits = [j["velocity"] for j in lib.manifest["joints"]]
@@ -184,7 +184,11 @@ def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit_in_floa
     seen = {True: 0, False: 0}
     for k in range(240):
         state = random_state(model, problem, rng)
-        state["tau_ext"] = state["tau_ext"] * 10.0 ** rng.uniform(0, 30 if k % 3 else 4)
+        if k % 4 == 0:  # beyond the plausible torques: held before the kernel runs
+            state["tau_ext"] = state["tau_ext"] * 10.0 ** rng.uniform(3, 30)
+        else:  # plausible, and set-points far within their ranges: |qdot_d| of any size
+            angle = np.array([not r.linear for r in model.rows])  # a rotation: up to 31 rad
+            state["y_d"] = state["y_d"] * np.where(angle, 10.0 ** rng.uniform(0, 1.5, model.m), 1)
         params = {n: state[n] for n in lib.controller().params}
         c = lib.controller(params)
         c.set_state(state["q_cmd"], state["chi_f_guess"])
@@ -192,6 +196,10 @@ def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit_in_floa
         raw = lib(**state)
         out = c.step(*(state[n] for n in STEP_IN))
         status = Status(int(out["status"]))
+        if k % 4 == 0:
+            assert status == Status.IMPLAUSIBLE_MEASUREMENT, (k, status)
+            np.testing.assert_array_equal(out["q_cmd_next"], held)
+            continue
         finite = np.all(np.isfinite(raw["qdot_d"]))
         if not finite or status & (Status.CLOSURE_NOT_CONVERGED | Status.NONFINITE_RESULT):
             continue
@@ -200,6 +208,7 @@ def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit_in_floa
         assert bool(status & Status.IMPLAUSIBLE_RESULT) == beyond, (k, status)
         if beyond:
             assert status & HOLDS
+        if status & HOLDS:  # beyond, or a set-point rate or force beyond what A allows
             np.testing.assert_array_equal(out["q_cmd_next"], held)
             np.testing.assert_array_equal(out["qdot_d"], 0.0)
         else:

@@ -45,7 +45,7 @@ def test_model_description_validates_and_names_every_element(cyl: Built) -> None
     by_name = {v.name: v for v in md.modelVariables}
     n, m = model.n, model.m
     inputs = {"q": n, "tau_ext": n, "y_d": m, "y_d_dot": m, "tau_y_d": m, "tau_y_d_dot": m}
-    outputs = {"q_cmd": n, "qdot_d": n, "y": m, "ydot_d": m, "tau_y": m, "chi_f": 6}
+    outputs = {"q_cmd": n, "qdot_d": n, "y": m, "ydot_d": m, "tau_y": m, "chi_f": 6, "ydot_cut": m}
     outputs |= {"closure_residual": 1, "jf_ratio": 1, "saturation": n}  # saturation: unit 1
     for names, causality in ((inputs, "input"), (outputs, "output")):
         for base, size in names.items():

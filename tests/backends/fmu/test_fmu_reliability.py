@@ -45,6 +45,13 @@ def cyl(tmp_path_factory: pytest.TempPathFactory) -> Built:
     return Built(model, fmu, int(manifest["fmu"]["max_steps_per_call"]))
 
 
+def plausible_torque(model: Model) -> np.ndarray:
+    """The largest |tau_ext| per joint the step takes (the signal table's plausible range)."""
+    sig = next(s for s in model.inputs if s.name == "tau_ext")
+    assert sig.plausible is not None
+    return np.array([hi for _, hi in sig.plausible])
+
+
 def inputs_at(model: Model) -> dict[str, np.ndarray]:
     base = model.default_inputs()
     return {k: base[k] for k in ("q", "tau_ext", "y_d", "y_d_dot", "tau_y_d", "tau_y_d_dot")}
@@ -120,12 +127,12 @@ def _same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
         np.testing.assert_array_equal(a[name], b[name])
 
 
-def test_an_absurd_torque_sample_is_slowed_to_the_limits_by_the_fmu(cyl: Built) -> None:
-    """An absurd torque sample asks for an absurd velocity: the limit handling keeps the step
-    within the joints' velocity limits (SATURATED, TASK_SCALED; with solver.limits: off it is
-    held as IMPLAUSIBLE_RESULT, tests/backends/test_status_parity.py), and the next regular
-    steps are a twin's again once the command's velocity has come back (no acceleration limit
-    in the spec: at once)."""
+def test_an_absurd_torque_sample_is_held_and_a_large_one_slowed_by_the_fmu(cyl: Built) -> None:
+    """A torque sample beyond the plausible ones is held (IMPLAUSIBLE_MEASUREMENT) and the next
+    regular steps are a twin's again, as if it had not come; a plausible but large one asks for
+    a large velocity: the limit handling keeps the step within the joints' velocity limits
+    (SATURATED, TASK_SCALED; with solver.limits: off it is held as IMPLAUSIBLE_RESULT,
+    tests/backends/test_status_parity.py)."""
     x = inputs_at(cyl.model)
     limits = np.array([j.velocity for j in cyl.model.spec.robot.joints])
     with FmuController(cyl.fmu) as f, FmuController(cyl.fmu) as twin:
@@ -133,6 +140,17 @@ def test_an_absurd_torque_sample_is_slowed_to_the_limits_by_the_fmu(cyl: Built) 
         before = f.outputs_now()["q_cmd_next"]
         bad = dict(x, tau_ext=np.where(np.arange(cyl.model.n) == 6, 1e300, 0.0))
         out = f.step(**bad)
+        assert int(out["status"]) == 4096, out["status"]  # IMPLAUSIBLE_MEASUREMENT: held
+        np.testing.assert_array_equal(out["q_cmd_next"], before)
+        held = [m.message for m in f.messages if "held" in m.message]
+        assert any("IMPLAUSIBLE_MEASUREMENT" in m for m in held), held
+        for _ in range(10):
+            _same(f.step(**x), twin.step(**x))
+        # a plausible but large one asks for a velocity the limit handling slows down
+        before = f.outputs_now()["q_cmd_next"]
+        big = 0.9 * plausible_torque(cyl.model)[6]
+        out = f.step(**dict(x, tau_ext=np.where(np.arange(cyl.model.n) == 6, big, 0.0)))
+        twin.step(**dict(x, tau_ext=np.where(np.arange(cyl.model.n) == 6, big, 0.0)))
         status = int(out["status"])
         assert status & (256 | 512) == 256 | 512 and not status & 1024, status
         assert np.all(np.abs(out["qdot_d"]) <= limits) and 0 <= out["task_scale"][0] < 1
