@@ -17,7 +17,7 @@ from runtime.api import BUILD_CACHE, make_plant_for, prepare, run_prepared
 from runtime.loop import RunLog
 from runtime.plots import plot_run
 from runtime.progress import Progress
-from runtime.report import RunSummary, write_report, write_summary
+from runtime.report import RunSummary, status_lines, write_report, write_summary
 from runtime.scenario import EXPERIMENTS, Scenario
 from runtime.scenario_read import load_scenario
 
@@ -57,7 +57,8 @@ def simulate(
             pictures = recorder.close()
     save_log(log, out / "log.npz")
     images = plot_run(log, model, sc, out) + pictures
-    summary = RunSummary(sc, backend, log.figures, out, log.wall_time, images)
+    status = status_lines(log.t, log.status)
+    summary = RunSummary(sc, backend, log.figures, out, log.wall_time, images, status)
     write_summary(summary, model)
     return summary
 
@@ -133,6 +134,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     )
     for f in summary.figures:
         print(" | ".join(f.row()))
+    print("controller status: " + "; ".join(summary.status))
     print(f"wrote {out / 'summary.md'}: {_verdict(summary)}")
     if not summary.passed:
         print(f"{sc.source}: {_verdict(summary)}", file=sys.stderr)

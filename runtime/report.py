@@ -6,7 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from itasc_spec.model import Model
+from itasc_spec.model.status import HOLDS, Status
 from runtime.metrics import Figure
 from runtime.scenario import Scenario, TableRow
 
@@ -19,6 +22,7 @@ class RunSummary:
     folder: Path
     wall_time: float  # [s]
     images: list[Path]
+    status: tuple[str, ...] = ()  # what the controller's status said during the run
 
     @property
     def passed(self) -> bool:
@@ -44,6 +48,22 @@ class RunSummary:
         return "every bound met"
 
 
+def status_lines(t: np.ndarray, status: np.ndarray) -> tuple[str, ...]:
+    """Per status bit seen in a run: on how many steps, from when to when, and whether those
+    steps were held; ``("every step OK",)`` if none was set."""
+    lines = []
+    for bit in Status:
+        if not bit:
+            continue
+        on = np.flatnonzero(status & int(bit))
+        if on.size:
+            kind = "held" if bit & HOLDS else "taken"
+            lines.append(
+                f"{bit.name}: {on.size} steps ({kind}), t = {t[on[0]]:.3f} … {t[on[-1]]:.3f} s"
+            )
+    return tuple(lines) or ("every step OK",)
+
+
 def _table(figs: list[Figure]) -> list[str]:
     lines = ["| figure | measured | predicted | bound | met |", "|---|---|---|---|---|"]
     lines += ["| " + " | ".join(f.row()) + " |" for f in figs]
@@ -64,6 +84,8 @@ def write_summary(run: RunSummary, model: Model) -> Path:
         f"in {run.wall_time:.2f} s ({sc.duration / max(run.wall_time, 1e-9):.1f}× real time)",
         "",
         *_table(run.figures),
+        "",
+        "Controller status: " + "; ".join(run.status) if run.status else "",
         "",
         *[f"![{p.stem}]({p.name})" for p in run.images],
         "",
