@@ -8,8 +8,8 @@ a closed interval [lo, hi] (``lo_open``: lo itself is refused), all values finit
 upper end is per period (kp · period <= 1), and an object's compliance has lo on its diagonal
 and -hi off it. docs/c_backend.md lists the table with the reasons.
 
-Signal ranges (measured inputs and set-points) belong here too once the signal table names
-them; the capsule's checks take any per-element [lo, hi] table.
+The plausible ranges of the measured inputs and set-points depend on the robot and follow
+from the spec: :mod:`itasc_spec.model.plausibility`.
 """
 
 from __future__ import annotations

@@ -5,25 +5,31 @@ the FMU) follows these rules:
 
 1. a non-finite per-step input (q, tau_ext, a set-point) holds the step at once: status
    ``NONFINITE_INPUT``, the kernel is not run, the outputs other than :data:`GUARDED` are NaN;
+   so does a finite input outside its plausible range (:data:`INPUT_BOUNDS`, the signal
+   table's :mod:`~itasc_spec.model.plausibility` ranges) or a parameter outside its range
+   (``INVALID_PARAMS``), with those bits alone;
 2. otherwise the step Function runs; each :data:`THRESHOLDS` entry compares an output with a
    :class:`Tolerances` value (NaN fails every comparison), a :data:`GUARDED` output that is
-   not finite sets ``NONFINITE_RESULT``, and each :data:`RESULT_BOUNDS` entry sets its bit
-   when a joint's value is beyond its bound (``IMPLAUSIBLE_RESULT``; NaN is not beyond);
+   not finite sets ``NONFINITE_RESULT``, each :data:`RESULT_BOUNDS` entry sets its bit
+   when a joint's value is beyond its bound (``IMPLAUSIBLE_RESULT``; NaN is not beyond), and
+   each :data:`DEMANDS` entry when a set-point asks more than the joints can give through A;
 3. a step with a :data:`HOLDS` bit is *held*: the :data:`GUARDED` outputs are replaced, those
    of :data:`HELD_AT_STATE` (``q_cmd_next``, ``chi_f``) by the controller's state and the
    velocities by 0, and the state becomes these held outputs: q_cmd and χ_f as they were, the
    command's velocity (``qdot_d_prev`` of the next step) 0, since the held command stands still;
    any other step is *taken*: the state becomes the outputs, each :data:`JOINT_BOUNDS` entry
    adds its warning bit if a joint leaves its limit and each :data:`FLAGS` entry its bit when
-   the limit handling acted (``SATURATED``, ``TASK_SCALED``).
+   the limit handling acted (``SATURATED``, ``TASK_SCALED``) or a travel bound cut a force
+   output (``CONTACT_LOST``).
 
 A controller ``NAME_init`` has not accepted refuses its steps (``NOT_INITIALISED``, q_cmd = q):
 the C capsule's guard; the Python controllers are initialised when they are made.
 
-The C template renders :data:`THRESHOLDS`, :data:`GUARDED`, :data:`RESULT_BOUNDS` and
-:data:`JOINT_BOUNDS` into ``NAME_check``, ``NAME_hold`` and ``NAME_step``; :class:`StepRules`
-builds them as one SX Function (a CasADi controller appends it to its step) and holds a step's
-flat outputs in NumPy. To add a status bit:
+The C template renders :data:`THRESHOLDS`, :data:`GUARDED`, :data:`RESULT_BOUNDS`,
+:data:`JOINT_BOUNDS`, :data:`INPUT_BOUNDS`, :data:`DEMANDS` and :data:`FLAGS` into
+``NAME_check``, ``NAME_hold``, ``NAME_implausible_inputs``, ``NAME_demands`` and
+``NAME_step``; :class:`StepRules` builds them as one SX Function (a CasADi controller appends
+it to its step) and holds a step's flat outputs in NumPy. To add a status bit:
 a member of :class:`Status`, its meaning in :data:`MEANINGS`, and the rule that sets it.
 """
 
