@@ -122,7 +122,7 @@ def demand_conditions(
 ) -> dict[int, list[ca.SX]]:
     """Per bit the condition of ``demands`` (status.DEMANDS) on the flat outputs ``out`` and the
     step inputs (by name: signal and symbols); none without A or the inputs. Only through a
-    finite A and C_y: at a singularity (an A of Inf) the cause is not the input, and the step is
+    finite A: at a singularity (an A of Inf) the cause is not the input, and the step is
     held with NONFINITE_RESULT anyway."""
     conds: dict[int, list[ca.SX]] = {}
     if "A" not in slices or not inputs:
@@ -148,7 +148,5 @@ def demand_conditions(
             )
             cond = beyond(v, reach)
         conds.setdefault(int(d.bit), []).append(cond)
-    ok = finite(a)
-    for name in sorted({d.through for d in demands if d.through}):
-        ok = ca.logic_and(ok, finite(out[slices[name]]))
+    ok = finite(a)  # C_y = A C_q Aᵀ + 𝔆_f: finite with A, for parameters in their ranges
     return {bit: [ca.logic_and(ok, any_of(c))] for bit, c in conds.items()}

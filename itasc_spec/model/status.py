@@ -209,7 +209,7 @@ class Demand:
     - ``rate``: an output velocity |(M x)_i| (M: the identity, or the output ``through``) beyond
       Σ_j |A_ij| q̇_implausible,j, the most the joints could give at ``implausible`` speeds.
 
-    Checked only when A (and ``through``) are finite: at a singularity, where A is not, the
+    Checked only when A is finite: at a singularity, where A is not, the
     step is held with NONFINITE_RESULT and the input is not the cause; NaN is not beyond."""
 
     bit: Status

@@ -21,7 +21,7 @@
  * exactly when an input is not finite (then alone), otherwise exactly the bits of the inputs
  * outside their plausible ranges (HD_IN_LO .. HD_IN_HI, from the manifest's signal table) and of
  * INVALID_PARAMS, alone, or, if there are none, IMPLAUSIBLE_SETPOINT and IMPLAUSIBLE_RATE
- * exactly when a finite A and C_y show a force set-point demanding joint torques beyond
+ * exactly when a finite A (and C_y) show a force set-point demanding joint torques beyond
  * HD_TAU_MAX or a set-point rate beyond sum_j |A_ij| QDOT_IMPLAUSIBLE_j (recomputed here), and
  * CONTACT_LOST on a taken step exactly when some ydot_cut is not zero; with none of the HOLDS bits
  * every output is finite and the state is the step's q_cmd and chi_f; with one, q_cmd is the
@@ -381,13 +381,11 @@ static int expected_input_bits(const HD_INPUTS *in) {
 }
 
 /* the bits of a computed step's set-points demanding too much through its A and C_y (sums in
- * the model's order); 0 when A or C_y is not finite */
+ * the model's order); 0 when A is not finite */
 static int expected_demand_bits(const HD_INPUTS *in, const HD_OUTPUTS *out) {
     double reach[HD_NY], acc;
     int i, j, bits = 0;
-    if (!hd_all_finite(out->A, HD_NY * HD_NQ) || !hd_all_finite(out->C_y, HD_NY * HD_NY)) {
-        return 0;
-    }
+    if (!hd_all_finite(out->A, HD_NY * HD_NQ)) return 0;
     for (i = 0; i < HD_NY; ++i) {
         acc = fabs(out->A[i]) * HD_QDOT_IMPLAUSIBLE[0];
         for (j = 1; j < HD_NQ; ++j) acc = acc + fabs(out->A[i + HD_NY * j]) * HD_QDOT_IMPLAUSIBLE[j];

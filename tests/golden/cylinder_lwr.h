@@ -230,7 +230,11 @@ void cylinder_lwr_get_state(const cylinder_lwr_controller *c, cylinder_lwr_num q
 
 /* One controller period: closes the loop from the state, computes qdot_d and the next
  * q_cmd = q_cmd + period * qdot_d, and keeps q_cmd, chi_f and qdot_d for the next call (a
- * held step keeps q_cmd and chi_f and sets qdot_d to 0, see CYLINDER_LWR_HOLDS). Returns out->status. On a controller cylinder_lwr_init has not
+ * held step keeps q_cmd and chi_f and sets qdot_d to 0, see CYLINDER_LWR_HOLDS). Inputs that are not
+ * finite (CYLINDER_LWR_NONFINITE_INPUT), outside their plausible ranges (the *_PLAUSIBLE_* macros:
+ * IMPLAUSIBLE_MEASUREMENT, _SETPOINT) or parameters out of range (INVALID_PARAMS) hold it
+ * before anything is computed; set-points demanding more than the joints allow through A
+ * (IMPLAUSIBLE_SETPOINT, _RATE) hold it after. Returns out->status. On a controller cylinder_lwr_init has not
  * accepted it refuses (CYLINDER_LWR_NOT_INITIALISED): q_cmd = in->q, zero velocities, the rest NaN,
  * the controller untouched. */
 int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out);

@@ -360,6 +360,49 @@ int cylinder_lwr_outside(const cylinder_lwr_num *x, const cylinder_lwr_num *lo, 
     return out;
 }
 
+/* 1 if every parameter is in its range: NAME_params_refusal's conditions, without its early
+ * returns and texts (it runs at every step) */
+int cylinder_lwr_params_ok(const cylinder_lwr_params *p);
+int cylinder_lwr_params_ok(const cylinder_lwr_params *p) {
+    int i, j, ok = 1;
+    cylinder_lwr_num x;
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        x = p->w[i];
+        ok &= x >= 0 && x <= 1;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        x = p->kp[i];
+        ok &= x >= 0 && x * p->period <= 1;
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        x = p->conflict_weights[i];
+        ok &= x >= 1e-06 && x <= 1000000;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        x = p->joint_stiffness[i];
+        ok &= x >= 0.001 && x <= 100000000;
+    }
+    for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
+        x = p->joint_weights[i];
+        ok &= x >= 1e-06 && x <= 1000000;
+    }
+    i = 0;
+    x = p->damping;
+    ok &= x >= 0 && x <= 10;
+    i = 0;
+    x = p->period;
+    ok &= x >= 1e-06 && x <= 1;
+    for (j = 0; j < 6; ++j) { /* a 6x6, column-major: its diagonal has its own lower end */
+        for (i = 0; i < 6; ++i) {
+            x = p->compliance_cylinder[i + 6 * j];
+            ok &= (i == j ? x >= 0 : x >= -1) && x <= 1;
+        }
+    }
+    (void)i;
+    (void)j;
+    return ok;
+}
+
 /* status bits of finite inputs that cannot be trusted: outside their plausible ranges, or
  * parameters out of range (checked before the kernel runs) */
 int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cylinder_lwr_inputs *in);
@@ -386,7 +429,7 @@ int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cyli
             status |= CYLINDER_LWR_IMPLAUSIBLE_SETPOINT;
         }
     }
-    if (cylinder_lwr_params_refusal(&c->params, 0) >= 0) {
+    if (!cylinder_lwr_params_ok(&c->params)) {
         status |= CYLINDER_LWR_INVALID_PARAMS;
     }
     return status;
@@ -399,14 +442,17 @@ int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outpu
     const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
     const cylinder_lwr_num tau_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
     cylinder_lwr_num reach[CYLINDER_LWR_NY]; /* the largest |ydot_i| the joints give at QDOT_IMPLAUSIBLE */
+    cylinder_lwr_num rate[CYLINDER_LWR_NY];
     cylinder_lwr_num acc;
     int i, j, status = CYLINDER_LWR_OK;
+    /* each sum in ascending order of its index, as the model's rules: column by column */
     for (i = 0; i < CYLINDER_LWR_NY; ++i) {
-        acc = fabs(out->A[i]) * qdot_implausible[0];
-        for (j = 1; j < CYLINDER_LWR_NQ; ++j) {
-            acc = acc + fabs(out->A[i + CYLINDER_LWR_NY * j]) * qdot_implausible[j];
+        reach[i] = fabs(out->A[i]) * qdot_implausible[0];
+    }
+    for (j = 1; j < CYLINDER_LWR_NQ; ++j) {
+        for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+            reach[i] = reach[i] + fabs(out->A[i + CYLINDER_LWR_NY * j]) * qdot_implausible[j];
         }
-        reach[i] = acc;
     }
     for (j = 0; j < CYLINDER_LWR_NQ; ++j) { /* the joint torques A^T tau_y_d */
         acc = out->A[CYLINDER_LWR_NY * j] * in->tau_y_d[0];
@@ -423,14 +469,20 @@ int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outpu
         }
     }
     for (i = 0; i < CYLINDER_LWR_NY; ++i) { /* the output rates C_y tau_y_d_dot */
-        acc = out->C_y[i] * in->tau_y_d_dot[0];
-        for (j = 1; j < CYLINDER_LWR_NY; ++j) {
-            acc = acc + out->C_y[i + CYLINDER_LWR_NY * j] * in->tau_y_d_dot[j];
+        rate[i] = out->C_y[i] * in->tau_y_d_dot[0];
+    }
+    for (j = 1; j < CYLINDER_LWR_NY; ++j) {
+        for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+            rate[i] = rate[i] + out->C_y[i + CYLINDER_LWR_NY * j] * in->tau_y_d_dot[j];
         }
-        if (fabs(acc) > reach[i]) {
+    }
+    for (i = 0; i < CYLINDER_LWR_NY; ++i) {
+        if (fabs(rate[i]) > reach[i]) {
             status |= CYLINDER_LWR_IMPLAUSIBLE_RATE;
         }
     }
+    (void)rate;
+    (void)acc;
     return status;
 }
 
@@ -574,8 +626,7 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
     if (cylinder_lwr_beyond(out->qdot_d, qdot_implausible, CYLINDER_LWR_NQ)) {
         status |= CYLINDER_LWR_IMPLAUSIBLE_RESULT; /* beyond what any limit allows: not taken */
     }
-    if (cylinder_lwr_finite(out->A, CYLINDER_LWR_NY * CYLINDER_LWR_NQ) &
-        cylinder_lwr_finite(out->C_y, CYLINDER_LWR_NY * CYLINDER_LWR_NY)) {
+    if (cylinder_lwr_finite(out->A, CYLINDER_LWR_NY * CYLINDER_LWR_NQ)) {
         status |= cylinder_lwr_demands(in, out); /* through a finite A only: else NONFINITE_RESULT */
     }
     if (status & CYLINDER_LWR_HOLDS) {
