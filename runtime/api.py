@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from itasc_spec.model import Model
 from runtime.backends import make_controller
+from runtime.fault_metrics import BASELINE_KINDS
 from runtime.loop import RunLog, run
 from runtime.metrics import figures
 from runtime.plant import Plant, make_plant
@@ -107,11 +109,18 @@ def run_prepared(
     observer: Callable[..., None] | None = None,
     plant: Plant | None = None,
 ) -> RunLog:
+    """Run a prepared scenario (:func:`prepare`) and measure it. A scenario with faults whose
+    metrics compare with the undisturbed run (:data:`BASELINE_KINDS`) is run twice with one
+    controller: without its faults (``log.baseline``, on a plant of its own), then with them."""
     plant = plant or make_plant_for(model, sc)
     controller = make_controller(model, backend, Path(workdir or BUILD_CACHE))
+    baseline = None
+    if any(m.kind in BASELINE_KINDS for m in sc.metrics):
+        clean = replace(sc, faults=())
+        baseline = run(model, clean, controller, make_plant_for(model, clean))
     start = time.perf_counter()
     log = run(model, sc, controller, plant, progress=progress, observer=observer)
     log.wall_time = time.perf_counter() - start
-    log.model, log.scenario, log.backend = model, sc, backend
+    log.model, log.scenario, log.backend, log.baseline = model, sc, backend, baseline
     log.figures = figures(log, model, sc)
     return log

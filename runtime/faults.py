@@ -1,8 +1,9 @@
 """Faults of a scenario (:class:`runtime.scenario.Fault`). Measurement faults corrupt what the
 controller is given: the plant's joints and external torques stay true, the controller's ``q``
 and ``tau_ext`` of the faulty steps are corrupted (NaN, a stale value, zero, an offset, a delay).
-A surface fault takes a contact surface away for a while (a loss of contact): its geometry
-stops colliding (MuJoCo's ``conaffinity``), and is put back after. Issue 12's fault scenarios
+A surface fault takes a contact surface away for a while (a loss of contact): a scenario's
+surface or the plant's own (the LWR's table); its geometry stops colliding (MuJoCo's
+``conaffinity``), and is put back after. Issue 12's fault scenarios
 are written with these; the status rules say what the controller does with them."""
 
 from __future__ import annotations
@@ -12,6 +13,11 @@ import numpy as np
 from itasc_spec.model import Model
 from runtime.plant import Plant
 from runtime.scenario import Fault, Scenario
+
+
+def active_steps(fault: Fault, t: np.ndarray) -> np.ndarray:
+    """The steps (indices of ``t``) a fault acts at: from ``start`` to before ``stop``."""
+    return np.flatnonzero((t >= fault.start) & (t < fault.stop))
 
 
 class FaultInjector:
@@ -34,7 +40,7 @@ class FaultInjector:
                 self._surface(f, t, active)
                 continue
             idx = np.array([joints.index(j) for j in f.joints or joints], dtype=int)
-            on = np.flatnonzero((t >= f.start) & (t < f.stop))
+            on = active_steps(f, t)
             if on.size == 0:
                 continue
             self.faults.append((f, idx, int(on[0])))
@@ -48,9 +54,10 @@ class FaultInjector:
     def _surface(self, f: Fault, t: np.ndarray, active: np.ndarray) -> None:
         assert self.plant is not None, "a surface fault needs the plant"
         m = self.plant.model
-        geom = m.geom(f"surface_{f.object}_geom").id  # runtime.environment.add_mount's name
+        assert f.object is not None
+        geom = self.plant.surface_geom(f.object)
         self._affinity[geom] = int(m.geom_conaffinity[geom])
-        on = np.flatnonzero((t >= f.start) & (t < f.stop))
+        on = active_steps(f, t)
         if on.size == 0:
             return
         start, stop = int(on[0]), int(on[-1]) + 1

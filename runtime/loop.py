@@ -56,6 +56,7 @@ class RunLog:
     labels: tuple[str, ...] = ()  # task.name of each output: the signal table's labels
     # filled by runtime.simulate: the scenario's figures, and what the run was
     figures: list[Figure] = field(default_factory=list)
+    baseline: RunLog | None = None  # the scenario without its faults, for the kinds comparing
     model: Model | None = None
     scenario: Scenario | None = None
     backend: str = ""
@@ -381,13 +382,25 @@ def _features(
     generalised forces on the robot along the first loop task's outputs: J_vkcᵀ [Rᵀ f; 0]."""
     out = np.zeros((steps, model.m))
     if on.size:
-        j_vkc = _columns(batch, "J_vkc")[on, :6, :]
+        j_vkc = _held_filled(_columns(batch, "J_vkc"))[on, :6, :]
         wrench = np.zeros((on.size, 6))
         wrench[:, :3] = np.einsum("kji,kj->ki", rot, force)
         f_feat = np.einsum("kij,ki->kj", j_vkc, wrench)
         for c, r in _feature_rows(model):
             out[on, r] = f_feat[:, c]
     return out
+
+
+def _held_filled(x: np.ndarray) -> np.ndarray:
+    """``x`` (one row per step) with the rows of held steps (not finite: nothing computed) the
+    last computed one before them (the first computed one at the start): what a force at a
+    held step projects through, the pose having moved by a held command's worth at most."""
+    good = np.isfinite(x).reshape(x.shape[0], -1).all(axis=1)
+    if good.all() or not good.any():
+        return x
+    last = np.maximum.accumulate(np.where(good, np.arange(good.size), -1))
+    last[last < 0] = int(np.argmax(good))
+    return x[last]
 
 
 def _contact_features(

@@ -14,101 +14,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
 from itasc_spec.model import Model
 from itasc_spec.model.status import HOLDS, Status
+from runtime.fault_metrics import FAULT_KINDS
+from runtime.faults import active_steps
 from runtime.loop import RunLog
-from runtime.scenario import Metric, Scenario, output_index
-from runtime.scenario_metrics import UNITS
-
-
-@dataclass(frozen=True)
-class Figure:
-    name: str
-    measured: float
-    predicted: float | None  # what the equations say (or the scenario's target), if anything
-    unit: str
-    bound: str  # the acceptance rule, in words
-    passed: bool | None  # None: reported only
-
-    def row(self) -> tuple[str, str, str, str, str]:
-        pred = "-" if self.predicted is None else _num(self.predicted)
-        verdict = {True: "yes", False: "**no**", None: "-"}[self.passed]
-        return (self.name, f"{_num(self.measured)} {self.unit}", f"{pred}", self.bound, verdict)
-
-
-def _num(x: float) -> str:
-    if math.isnan(x):
-        return "nan"
-    return f"{x:.4g}"
-
-
-class RunView:
-    """One log, its model and scenario: what every metric needs."""
-
-    def __init__(self, log: RunLog, model: Model, sc: Scenario) -> None:
-        self.log, self.model, self.sc = log, model, sc
-        self.kp = np.asarray(model.default_parameters()["kp"], dtype=float)
-
-    def sel(self, metric: Metric) -> np.ndarray:
-        log = self.log
-        if metric.window is None:
-            return np.ones(log.t.size, dtype=bool)
-        a, b = metric.window
-        return (log.t >= a) & (log.t <= min(b, log.t[-1]))
-
-    def row(self, metric: Metric) -> int:
-        assert metric.output is not None
-        return output_index(self.model.spec, metric.output)
-
-    def linear(self, i: int) -> bool:
-        return self.model.rows[i].linear
-
-    def force(self, source: str) -> np.ndarray:
-        """The generalised forces the robot exerts along the outputs, by ``source``: the
-        controller's τ_y, or minus the true contact / applied / both forces on the robot."""
-        log = self.log
-        if source == "controller":
-            return log.tau_y
-        if source == "contact":
-            assert log.f_contact_feature is not None
-            return -log.f_contact_feature
-        if source == "applied":
-            return -log.f_feature
-        return -log.f_external
-
-
-def _stat(x: np.ndarray, stat: str) -> float:
-    if x.size == 0:
-        return math.nan
-    if stat == "max":
-        return float(np.abs(x).max())
-    if stat == "mean":
-        return float(np.mean(x))
-    return float(np.sqrt(np.mean(x**2)))
-
-
-def _judge(
-    metric: Metric,
-    name: str,
-    measured: float,
-    predicted: float | None,
-    unit: str,
-    default_bound: str = "reported",
-) -> Figure:
-    text = default_bound if metric.bound is None else metric.bound.text(unit)
-    if metric.note:
-        text += f" {metric.note}" if metric.note.startswith("(") else f"; {metric.note}"
-    passed = None if metric.bound is None else metric.bound.met(measured, predicted)
-    return Figure(metric.name or name, measured, predicted, unit, text, passed)
-
-
-def _scaled(metric: Metric, base: str) -> tuple[float, str]:
-    unit = metric.unit or base
-    return UNITS[unit], unit
+from runtime.metric_view import Figure, RunView, judge, scaled, stat_of
+from runtime.scenario import Metric, Scenario
 
 
 # ---- errors and forces ---------------------------------------------------------------------------
@@ -116,11 +32,11 @@ def _scaled(metric: Metric, base: str) -> tuple[float, str]:
 
 def error(r: RunView, mt: Metric) -> Figure:
     i, sel = r.row(mt), r.sel(mt)
-    scale, unit = _scaled(mt, "m" if r.linear(i) else "rad")
+    scale, unit = scaled(mt, "m" if r.linear(i) else "rad")
     e = r.log.y[sel, i] - r.log.y_d[sel, i]
-    value = scale * _stat(e, mt.stat)
+    value = scale * stat_of(e, mt.stat)
     assert mt.output is not None
-    return _judge(mt, f"{mt.stat} error of {mt.output.name}", value, mt.target, unit)
+    return judge(mt, f"{mt.stat} error of {mt.output.name}", value, mt.target, unit)
 
 
 def vkc_point(model: Model, task: str, coords: np.ndarray) -> np.ndarray:
@@ -162,18 +78,18 @@ def tool_points(r: RunView, task: str, sel: np.ndarray) -> tuple[np.ndarray, np.
 
 def tool_error(r: RunView, mt: Metric) -> Figure:
     task = mt.task or r.model.spec.loop_tasks[0].name
-    scale, unit = _scaled(mt, "mm")
+    scale, unit = scaled(mt, "mm")
     p, p_d = tool_points(r, task, r.sel(mt))
     e = scale * np.linalg.norm(p - p_d, axis=1)
-    return _judge(mt, f"{mt.stat} tool position error ({task})", _stat(e, mt.stat), mt.target, unit)
+    return judge(mt, f"{mt.stat} tool position error ({task})", stat_of(e, mt.stat), mt.target, unit)
 
 
 def force(r: RunView, mt: Metric) -> Figure:
     i, sel = r.row(mt), r.sel(mt)
     unit = "N" if r.linear(i) else "N·m"
-    value = _stat(r.force(mt.source)[sel, i], mt.stat)
+    value = stat_of(r.force(mt.source)[sel, i], mt.stat)
     assert mt.output is not None
-    return _judge(mt, f"{mt.stat} of τ_{mt.output.name} ({mt.source})", value, mt.target, unit)
+    return judge(mt, f"{mt.stat} of τ_{mt.output.name} ({mt.source})", value, mt.target, unit)
 
 
 def force_error(r: RunView, mt: Metric) -> Figure:
@@ -182,7 +98,7 @@ def force_error(r: RunView, mt: Metric) -> Figure:
     e = r.force(mt.source)[sel, i] - r.log.tau_y_d[sel, i]
     assert mt.output is not None
     name = f"{mt.stat} force error along {mt.output.name} ({mt.source})"
-    return _judge(mt, name, _stat(e, mt.stat), mt.target, unit)
+    return judge(mt, name, stat_of(e, mt.stat), mt.target, unit)
 
 
 def settling_time(r: RunView, mt: Metric) -> Figure:
@@ -203,15 +119,15 @@ def settling_time(r: RunView, mt: Metric) -> Figure:
         value = float(t[outside[-1] + 1] - since)
     unit = "N" if r.linear(i) else "N·m"
     name = f"time until τ_{mt.output.name} stays within {mt.tolerance:g} {unit} of τ_d"
-    return _judge(mt, name, value, None, "s")
+    return judge(mt, name, value, None, "s")
 
 
 def tool_motion(r: RunView, mt: Metric) -> Figure:
     sel = r.sel(mt)
-    scale, unit = _scaled(mt, "mm")
+    scale, unit = scaled(mt, "mm")
     tool = r.log.tool[sel]
     value = float(scale * np.abs(tool - tool[0]).max()) if tool.size else math.nan
-    return _judge(mt, "max tool motion", value, mt.target, unit)
+    return judge(mt, "max tool motion", value, mt.target, unit)
 
 
 # ---- the paper's equations -----------------------------------------------------------------------
@@ -232,7 +148,7 @@ def static_displacement(r: RunView, mt: Metric) -> Figure:
     disp = (log.y[sel] - log.y_d[sel]).mean(0)
     pred = static_prediction(log, sel)
     assert mt.output is not None
-    return _judge(
+    return judge(
         mt,
         f"static displacement of {mt.output.name} (eq. 26)",
         float(disp[i]),
@@ -254,7 +170,7 @@ def stiffness(r: RunView, mt: Metric) -> Figure:
         w_mean = log.w[sel, i].mean()
         pred_k = (1 - w_mean) / (w_mean * log.C_y[sel, i, i].mean())
         name = f"stiffness along {mt.output.name} (eq. 27)"
-        return _judge(mt, name, float(f.mean() / disp[i]), float(pred_k), unit)
+        return judge(mt, name, float(f.mean() / disp[i]), float(pred_k), unit)
     dt = float(log.t[1] - log.t[0])
     per = max(1, round((mt.every or 0.5) / dt))
     idx = np.flatnonzero(sel)
@@ -267,7 +183,7 @@ def stiffness(r: RunView, mt: Metric) -> Figure:
         k_pred.append((1 - w) / (w * float(log.C_y[b, i, i].mean())))
     worst = int(np.argmax(np.abs(np.array(k_meas) / np.array(k_pred) - 1.0)))
     name = f"stiffness along {mt.output.name} (eq. 27), the block furthest from it"
-    return _judge(mt, name, k_meas[worst], k_pred[worst], unit)
+    return judge(mt, name, k_meas[worst], k_pred[worst], unit)
 
 
 def damper_velocity(r: RunView, mt: Metric) -> Figure:
@@ -277,7 +193,7 @@ def damper_velocity(r: RunView, mt: Metric) -> Figure:
     kp = log.w[sel, i].mean() * r.kp[i]
     pred = float(kp * (log.C_y[sel].mean(0) @ log.f_external[sel].mean(0))[i])
     assert mt.output is not None
-    return _judge(
+    return judge(
         mt,
         f"velocity of {mt.output.name} (eq. 28 damper)",
         vel,
@@ -297,7 +213,7 @@ def time_constant(r: RunView, mt: Metric) -> Figure:
     w = log.w[sel, i].mean()
     pred = 1.0 / ((1 - w) * r.kp[i])
     assert mt.output is not None
-    return _judge(mt, f"time constant of {mt.output.name}", float(-1.0 / slope), float(pred), "s")
+    return judge(mt, f"time constant of {mt.output.name}", float(-1.0 / slope), float(pred), "s")
 
 
 def time_lag(r: RunView, mt: Metric) -> Figure:
@@ -311,7 +227,7 @@ def time_lag(r: RunView, mt: Metric) -> Figure:
     lag = float(np.argmin(errors)) * dt
     w = float(log.w[sel, i].mean())
     assert mt.output is not None
-    return _judge(
+    return judge(
         mt,
         f"time lag of {mt.output.name} behind its set-point",
         lag,
@@ -335,10 +251,10 @@ def joint_acceleration(r: RunView, mt: Metric) -> Figure:
     rates = np.diff(q_cmd, axis=0) / np.diff(t)[:, None]
     acc = np.abs(np.diff(rates, axis=0)) / np.diff(t)[1:, None] if len(rates) > 1 else rates[:0]
     if acc.size == 0:
-        return _judge(mt, "peak joint command acceleration", math.nan, None, "rad/s²")
+        return judge(mt, "peak joint command acceleration", math.nan, None, "rad/s²")
     j = int(np.argmax(acc.max(axis=0)))
     name = f"peak joint command acceleration ({r.model.spec.robot.joints[j].name})"
-    return _judge(mt, name, float(acc[:, j].max()), None, "rad/s²")
+    return judge(mt, name, float(acc[:, j].max()), None, "rad/s²")
 
 
 def joint_margin(r: RunView, mt: Metric) -> Figure:
@@ -348,13 +264,20 @@ def joint_margin(r: RunView, mt: Metric) -> Figure:
 def _limit(mt: Metric, fig: Figure) -> Figure:
     """A limit figure with the scenario's bound (and name, note) if it gives one, else its own
     bound (below the limit)."""
-    judged = _judge(mt, fig.name, fig.measured, None, fig.unit, fig.bound)
+    judged = judge(mt, fig.name, fig.measured, None, fig.unit, fig.bound)
     passed = fig.passed if mt.bound is None else judged.passed
     return Figure(judged.name, fig.measured, None, fig.unit, judged.bound, passed)
 
 
 def held_steps(r: RunView, mt: Metric) -> Figure:
-    return status_steps(r, replace(mt, bits=("HOLDS",)))
+    """The steps with a hold status bit; with ``nan`` faults predicted: their steps in the
+    window (a non-finite input holds the step, NONFINITE_INPUT)."""
+    fig = status_steps(r, replace(mt, bits=("HOLDS",)))
+    nan = [active_steps(f, r.log.t) for f in r.sc.faults if f.kind == "nan"]
+    if not nan:
+        return fig
+    pred = float(np.count_nonzero(r.sel(mt)[np.unique(np.concatenate(nan))]))
+    return judge(mt, fig.name, fig.measured, pred, fig.unit)
 
 
 def status_steps(r: RunView, mt: Metric) -> Figure:
@@ -368,9 +291,9 @@ def status_steps(r: RunView, mt: Metric) -> Figure:
     what = "a HOLDS status bit" if mt.bits == ("HOLDS",) else " or ".join(mt.bits)
     if mt.share:
         share = 100.0 * flagged / max(int(np.count_nonzero(sel)), 1)
-        return _judge(mt, f"share of the steps with {what}", share, None, "%")
+        return judge(mt, f"share of the steps with {what}", share, None, "%")
     held = "held" if mt.bits == ("HOLDS",) else "flagged"
-    return _judge(mt, f"steps the controller {held} ({what})", float(flagged), None, "steps")
+    return judge(mt, f"steps the controller {held} ({what})", float(flagged), None, "steps")
 
 
 def error_direction(r: RunView, mt: Metric) -> Figure:
@@ -386,7 +309,7 @@ def error_direction(r: RunView, mt: Metric) -> Figure:
     else:
         cos = float(np.min((e @ e[0]) / np.where(norm > 0.0, norm, 1.0) / norm[0]))
     name = f"direction of the error of {mt.task or 'the outputs'} kept: least cos to its first"
-    return _judge(mt, name, cos, None, "")
+    return judge(mt, name, cos, None, "")
 
 
 def joint_rate_figure(log: RunLog, model: Model, sel: np.ndarray | None = None) -> Figure:
@@ -433,6 +356,7 @@ KINDS: dict[str, Callable[[RunView, Metric], Figure]] = {
     "held_steps": held_steps,
     "status_steps": status_steps,
     "error_direction": error_direction,
+    **FAULT_KINDS,
 }
 ALWAYS = ("joint_rate", "joint_margin")  # reported by every run
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
@@ -47,7 +47,10 @@ __all__ = [
 class LwrPlant(Plant):
     """The KUKA LWR 4+ of ``models/lwr.xml`` (the paper's set-up: the table, the floor) under
     joint impedance control. Its joints are ``JOINT_NAMES``, the flange is the site ``ee_site``
-    on body ``lwr_link_ee`` (the URDF's tip link)."""
+    on body ``lwr_link_ee`` (the URDF's tip link). Its table is a surface a scenario can take
+    away (``{surface: table, kind: remove}``)."""
+
+    OWN_SURFACES: ClassVar[dict[str, str]] = {"table": TABLE_GEOM}
 
     @classmethod
     def for_robot(cls, robot: RobotSpec) -> LwrPlant:

@@ -44,6 +44,7 @@ that writes ``data.qpos``/``data.qvel`` directly must call :meth:`Plant.forward`
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -98,6 +99,7 @@ class Plant:
     """
 
     sense: Callable[[FloatArray | None], FloatArray]  # tau_ext of the last step, per sensing
+    OWN_SURFACES: ClassVar[dict[str, str]] = {}  # the own model's surfaces: name -> geom
 
     def __init__(
         self,
@@ -385,6 +387,14 @@ class Plant:
             res[:] = 0.0
             return res
         return np.dot(self._estimator, self._sensed, out=out)
+
+    def surface_geom(self, name: str) -> int:
+        """The geometry of the surface ``name``: a scenario's (``environment.surfaces``,
+        :func:`runtime.environment.add_mount`'s ``surface_NAME_geom``) or the plant's own
+        model's (:attr:`OWN_SURFACES`)."""
+        names = {self.model.geom(i).name for i in range(self.model.ngeom)}
+        geom = f"surface_{name}_geom"
+        return int(self.model.geom(geom if geom in names else self.OWN_SURFACES[name]).id)
 
     def contact_force_world(self, out: FloatArray | None = None) -> FloatArray:
         """Total contact force on the arm [N], world axes, of the last step (into ``out`` if

@@ -45,7 +45,7 @@ def build_plant(
     robot = spec.robot
     period = spec.control.period
     edit_env = surface_editor(spec, environment) if environment else None
-    if robot.urdf_name == "lwr" and robot.tip == FLANGE_BODY and mjcf is None:
+    if is_lwr(spec, mjcf):
 
         def extra(s: mujoco.MjSpec) -> None:
             if period != LWR_TIMESTEP:
@@ -61,6 +61,17 @@ def build_plant(
     for line in plant.warnings:
         warnings.warn(PlantWarning(line), stacklevel=3)
     return plant
+
+
+def is_lwr(spec: Spec, mjcf: Path | str | None = None) -> bool:
+    """The spec's robot is the paper's KUKA LWR 4+ (:class:`LwrPlant`, its own table)."""
+    return spec.robot.urdf_name == "lwr" and spec.robot.tip == FLANGE_BODY and mjcf is None
+
+
+def own_surfaces(spec: Spec) -> tuple[str, ...]:
+    """The surfaces of the plant's own model a scenario can name (a fault can take them away),
+    besides its ``environment.surfaces``: the LWR's table."""
+    return tuple(LwrPlant.OWN_SURFACES) if is_lwr(spec) else ()
 
 
 def _generic(

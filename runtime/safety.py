@@ -1,5 +1,7 @@
 """Runtime safety (issue 6, part 5): force control in free space, contact stability over w,
-and the effect of a mis-estimated environment compliance (the paper's section V).
+the effect of a mis-estimated environment compliance (the paper's section V), and issue 12's
+closed-loop fault cases (the scenarios of ``specs/faults``: faults injected, measured against
+the same scenario run without them).
 
 Every case is a scenario built here and run through :func:`runtime.loop.run`; the figures
 carry their predictions and bounds like the experiments' (:class:`runtime.metrics.Figure`).
@@ -24,6 +26,7 @@ from runtime.progress import Progress
 from runtime.scenario import EXPERIMENTS, Environment, Profile, Ref, Scenario, Segment, Switch
 
 SPEC = EXPERIMENTS.parent / "cylinder_lwr.yaml"
+FAULTS = EXPERIMENTS.parent / "faults"  # issue 12's fault scenarios
 TABLE_TOP = 0.3  # [m], runtime/models/build_lwr_mjcf.py
 H_SURFACE = TABLE_TOP - 0.5  # h of the table top (o1 at z = 0.5)
 PAD = SoftPad(z=TABLE_TOP + 0.02, stiffness=2000.0, damping=100.0)  # compliance ~ the robot's
@@ -212,17 +215,42 @@ def compliance_misestimation(backend: str, workdir: Path, quiet: bool = True) ->
     )
 
 
+def fault_studies(backend: str, workdir: Path, quiet: bool = True) -> list[Study]:
+    """The fault scenarios of ``specs/faults`` (issue 12), each with its figures and bounds."""
+    from runtime.api import prepare, run_prepared
+
+    studies = []
+    for path in sorted(FAULTS.glob("*.yaml")):
+        model, sc = prepare(None, path)
+        progress = Progress(f"safety: {sc.title} ({backend})", enabled=False if quiet else None)
+        try:
+            log = run_prepared(model, sc, backend, workdir, progress)
+        finally:
+            progress.close()
+        logs = {"fault": log} if log.baseline is None else {"fault": log, "base": log.baseline}
+        studies.append(Study(f"Fault: {sc.title}", log.figures, logs))
+    return studies
+
+
 def all_studies(backend: str, workdir: Path, quiet: bool = False) -> list[Study]:
     return [
         free_space_force(backend, workdir, quiet),
         contact_over_weights(backend, workdir, quiet),
         compliance_misestimation(backend, workdir, quiet),
+        *fault_studies(backend, workdir, quiet),
     ]
 
 
 def robustness_lines(studies: list[Study]) -> list[str]:
     """Markdown sections for the report, one table per study."""
-    lines = ["## Runtime safety (issue 6)", ""]
+    lines = [
+        "## Runtime safety (issues 6 and 12)",
+        "",
+        "The fault cases are scenarios (`specs/faults/*.yaml`, docs/scenarios.md): each injects"
+        " its faults and measures the run, the deviations against the same scenario run without"
+        " them; a figure without a bound is recorded, not judged.",
+        "",
+    ]
     for st in studies:
         lines += [
             f"### {st.title}",

@@ -40,6 +40,7 @@ SURFACE_FAULTS = ("remove",)  # a surface taken away: a loss of contact
 SOURCES = ("controller", "contact", "applied", "external")
 NOWHERE = Location("<scenario>")  # where a scenario built in code says things are
 STATS = ("max", "mean", "rms")
+TRAVEL_KINDS = ("travel_excess", "contact_lost_time")  # metrics of an output's travel bound
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,7 @@ class Bound:
     below: float | None = None
     above: float | None = None
     relative: float | None = None
+    ratio: tuple[float, float] | None = None  # lo <= measured / predicted <= hi
 
     def met(self, measured: float, predicted: float | None) -> bool:
         if math.isnan(measured):
@@ -152,6 +154,9 @@ class Bound:
             ok &= predicted is not None and abs(measured - predicted) <= self.relative * abs(
                 predicted
             )
+        if self.ratio is not None:
+            lo, hi = self.ratio
+            ok &= predicted is not None and lo * predicted <= measured <= hi * predicted
         return bool(ok)
 
     def text(self, unit: str) -> str:
@@ -165,6 +170,8 @@ class Bound:
             parts.append(f"> {self.above:g}{unit}")
         if self.relative is not None:
             parts.append(f"within {self.relative:.0%} of prediction")
+        if self.ratio is not None:
+            parts.append(f"{self.ratio[0]:g} to {self.ratio[1]:g} × prediction")
         return ", ".join(parts)
 
 
@@ -311,7 +318,10 @@ def bind(scenario: Scenario, spec: Spec) -> None:
                 ", ".join(ok),
             )
     joints = [j.name for j in spec.robot.joints]
+    from runtime.plant_build import own_surfaces  # the plant's own model's, by name
+
     surfaces = [s.object for s in scenario.environment.surfaces]
+    surfaces += [name for name in own_surfaces(spec) if name not in surfaces]
     for fault in scenario.faults:
         if fault.signal == "surface":
             if fault.object not in surfaces:
@@ -347,6 +357,16 @@ def bind(scenario: Scenario, spec: Spec) -> None:
                 f"'{s.object}' is no object of spec '{spec.name}'",
                 ", ".join(objects) or "(the spec has no objects)",
             )
+    for m in scenario.metrics:
+        if m.kind in TRAVEL_KINDS and m.output is not None:
+            row = rows_of(spec)[output_index(spec, m.output)]
+            if row.travel is None:
+                raise SpecError(
+                    m.loc,
+                    f"{m.key}.output",
+                    f"{m.output.name} has no travel bound in spec '{spec.name}'",
+                    "an output with travel: (a force search distance, docs/spec.md)",
+                )
     tasks = [t.name for t in spec.loop_tasks]
     for m in scenario.metrics:
         if m.task is not None and m.task not in tasks:

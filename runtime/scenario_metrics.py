@@ -8,7 +8,7 @@ from typing import Protocol
 
 from itasc_spec.errors import SpecError
 from itasc_spec.model.status import Status
-from itasc_spec.spec.reader import Mapping, as_float, as_str, type_name
+from itasc_spec.spec.reader import Mapping, as_float, as_str, as_vector, type_name
 from itasc_spec.spec.yaml_source import Node
 from runtime.scenario import SOURCES, STATS, Bound, Metric, Ref
 
@@ -32,11 +32,17 @@ METRIC_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "held_steps": ((), ()),
     "status_steps": (("bits", "share"), ("bits",)),
     "error_direction": (("task",), ("window",)),
+    "force_deviation": (("output", "source"), ("output",)),
+    "tool_deviation": (("unit",), ()),
+    "travel_excess": (("output", "unit"), ("output",)),
+    "output_travel": (("output", "unit"), ("output", "window")),
+    "contact_lost_time": (("output",), ("output", "window")),
 }
 METRIC_SOURCES = {  # the sources each force metric can take its force from
     "force": SOURCES,
     "force_error": ("controller", "contact"),
     "settling_time": ("controller", "contact"),
+    "force_deviation": ("controller", "contact"),
 }
 UNITS = {"m": 1.0, "mm": 1e3, "rad": 1.0, "deg": 180.0 / math.pi}
 STATUS_NAMES = (*(b.name for b in Status if b and b.name), "HOLDS")  # status_steps' bits
@@ -174,18 +180,26 @@ def _bits(node: Node, key: str) -> tuple[str, ...]:
 
 
 def _bound(node: Node, key: str) -> Bound:
-    m = Mapping(node, key, ("below", "above", "relative"))
+    m = Mapping(node, key, ("below", "above", "relative", "ratio"))
     values = {
         k: as_float(n, f"{key}.{k}")
         for k in ("below", "above", "relative")
         if (n := m.get(k)) is not None
     }
-    if not values:
+    ratio = None
+    if (r := m.get("ratio")) is not None:
+        lo, hi = as_vector(r, f"{key}.ratio", 2)
+        if not 0.0 <= lo <= hi:
+            raise SpecError(
+                r.loc, f"{key}.ratio", f"[{lo:g}, {hi:g}]", "[lo, hi] with 0 <= lo <= hi"
+            )
+        ratio = (lo, hi)
+    if not values and ratio is None:
         raise SpecError(
             node.loc,
             key,
             "no bound given",
-            "below: X, above: X (in the metric's unit), relative: fraction",
+            "below: X, above: X (in the metric's unit), relative: fraction, ratio: [lo, hi]",
         )
     if values.get("relative", 1.0) <= 0.0:
         raise SpecError(
@@ -201,4 +215,4 @@ def _bound(node: Node, key: str) -> Bound:
             f"above {values['above']:g} and below {values['below']:g} leave nothing",
             "above < below",
         )
-    return Bound(**values)
+    return Bound(**values, ratio=ratio)

@@ -2,7 +2,7 @@
 # that may find nothing: h carries a travel bound, the search distance of the approach. In force
 # (or impedance) mode the force branch of eq. 25 moves h at most 50 mm from its set-point y_d;
 # beyond, h holds its position and the status has CONTACT_LOST (docs/spec.md). The runtime's
-# loss-of-contact case (runtime/faults.py) removes the table under the tool with this spec.
+# loss-of-contact case (specs/faults/contact_lost.yaml) removes the table under the tool.
 # Everything else is cylinder_lwr.yaml's (tests/spec/test_search_spec.py keeps them in step).
 name: cylinder_lwr_search
 description: Hybrid position-impedance-force task in cylindrical coordinates (paper, Fig. 3)
