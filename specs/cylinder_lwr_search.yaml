@@ -42,7 +42,7 @@ tasks:
 solver:
   joint_weights: 1
   damping: 0.01                  # λ of the damped least-squares solver
-  closure_iterations: 4
+  closure_iterations: 3          # as cylinder_lwr.yaml (docs/math.md)
 control:
   period: 0.001                  # [s], the LWR's 1 kHz FRI
   kp: 5.0                        # K_p [1/s] of every output that does not set its own

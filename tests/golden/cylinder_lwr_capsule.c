@@ -351,8 +351,7 @@ static int cylinder_lwr_beyond(const cylinder_lwr_num *x, const cylinder_lwr_num
 }
 
 /* 1 if some x[i] is below lo[i] or above hi[i] (NaN is not) */
-int cylinder_lwr_outside(const cylinder_lwr_num *x, const cylinder_lwr_num *lo, const cylinder_lwr_num *hi, int n);
-int cylinder_lwr_outside(const cylinder_lwr_num *x, const cylinder_lwr_num *lo, const cylinder_lwr_num *hi, int n) {
+static int cylinder_lwr_outside(const cylinder_lwr_num *x, const cylinder_lwr_num *lo, const cylinder_lwr_num *hi, int n) {
     int i, out = 0;
     for (i = 0; i < n; ++i) {
         out |= x[i] < lo[i] || x[i] > hi[i];
@@ -362,8 +361,7 @@ int cylinder_lwr_outside(const cylinder_lwr_num *x, const cylinder_lwr_num *lo, 
 
 /* 1 if every parameter is in its range: NAME_params_refusal's conditions, without its early
  * returns and texts (it runs at every step) */
-int cylinder_lwr_params_ok(const cylinder_lwr_params *p);
-int cylinder_lwr_params_ok(const cylinder_lwr_params *p) {
+static int cylinder_lwr_params_ok(const cylinder_lwr_params *p) {
     int i, j, ok = 1;
     cylinder_lwr_num x;
     for (i = 0; i < CYLINDER_LWR_NY; ++i) {
@@ -405,8 +403,7 @@ int cylinder_lwr_params_ok(const cylinder_lwr_params *p) {
 
 /* status bits of finite inputs that cannot be trusted: outside their plausible ranges, or
  * parameters out of range (checked before the kernel runs) */
-int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cylinder_lwr_inputs *in);
-int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cylinder_lwr_inputs *in) {
+static int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cylinder_lwr_inputs *in) {
     int status = CYLINDER_LWR_OK;
     {
         const cylinder_lwr_num lo[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_PLAUSIBLE_MIN;
@@ -437,8 +434,7 @@ int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cyli
 
 /* status bits of set-points that demand more of the joints than is plausible, through the
  * kernel's A (NY x NQ) and C_y, column-major: sums in the order of the model's rules */
-int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outputs *out);
-int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outputs *out) {
+static int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outputs *out) {
     const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
     const cylinder_lwr_num tau_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
     cylinder_lwr_num reach[CYLINDER_LWR_NY]; /* the largest |ydot_i| the joints give at QDOT_IMPLAUSIBLE */
