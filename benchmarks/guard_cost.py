@@ -1,11 +1,14 @@
-"""What the input plausibility checks cost per step (issue 12), in instructions, in one run.
+"""What issue 12's plausibility checks cost per step, in instructions, in one run.
 
-The C capsule of a spec is compiled with gcc -O2 into a loop of ``NAME_step`` calls on regular
-inputs (every check passes, the step is taken) and run under callgrind for 1,000 and 3,000
-steps; the difference, per step and per function, is each part's cost: the kernel (the CasADi
-step), the status checks of the results, and the plausibility checks (the inputs' ranges, the
-parameters' ranges, the set-point demands through A). Prints a table with each part's share of
-the step. Needs valgrind and a C compiler.
+The spec's C controller is built as generated and, from the same ``NAME.c``, with each check
+taken out of ``NAME_step`` (its call replaced by "nothing implausible"): the inputs' ranges, the
+parameters' ranges (checked at every step: a C user may write ``c->params`` behind
+``NAME_set_params``), the set-points' demands through A (with A's finiteness test that guards
+them), and all three. Each build's steady-state instructions per taken step are counted by
+callgrind as ``benchmarks/instructions.py`` counts them (a closed loop, set-points on a sine,
+1,000 and 2,000 steps); a check's cost is the difference to the build without it, so what gcc
+inlines is counted where it runs. Prints a table with each part's share of the step. Needs
+valgrind and a C compiler.
 
     python benchmarks/guard_cost.py [SPEC]
 """
@@ -13,102 +16,95 @@ the step. Needs valgrind and a C compiler.
 from __future__ import annotations
 
 import re
-import shutil
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-import itasc_spec
-from itasc_spec.backends.c import emit_and_build
-
 ROOT = Path(__file__).resolve().parents[1]
-LOOP = r"""
-#include <stdio.h>
-#include <stdlib.h>
-#include "NAME.h"
-int main(int argc, char **argv) {
-    static NAME_controller c;
-    NAME_inputs in;
-    NAME_outputs out;
-    const NAME_num q0[UP_NQ] = NOMINAL;
-    int n = argc > 1 ? atoi(argv[1]) : 1000, k, i, s = 0;
-    NAME_init(&c, 0, q0);
-    for (i = 0; i < UP_NQ; ++i) { in.q[i] = q0[i]; in.tau_ext[i] = 0.1 * i; }
-    for (i = 0; i < UP_NY; ++i) {
-        in.y_d[i] = c.init_out.y[i]; in.y_d_dot[i] = 0.0; in.tau_y_d[i] = -1.0;
-        in.tau_y_d_dot[i] = 0.0;
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import itasc_spec  # noqa: E402
+from benchmarks.instructions import count, missing  # noqa: E402
+from itasc_spec.backends.c import CConfig, emit_and_build  # noqa: E402
+from itasc_spec.backends.c.build import build  # noqa: E402
+
+
+def _cuts(name: str) -> dict[str, tuple[str, str]]:
+    """Per part: the text of ``NAME_step`` (a regular expression) and what replaces it."""
+    u = name.upper()
+    return {
+        "inputs": (
+            rf"status = {name}_implausible_inputs\(c, in\);",
+            f"status = 0 ? {name}_implausible_inputs(c, in) : {u}_OK;",  # referred to, not run
+        ),
+        "params": (
+            rf"if \(!{name}_params_ok\(&c->params\)\)",
+            f"if (0 && !{name}_params_ok(&c->params))",
+        ),
+        "demands": (
+            rf"if \({name}_finite\(out->A, [^)]*\)\) \{{\s*status \|= {name}_demands\(in, out\);"
+            r"[^\n]*\n\s*\}",
+            f"(void)&{name}_demands;",
+        ),
     }
-    for (k = 0; k < n; ++k) s |= NAME_step(&c, &in, &out);
-    printf("%d\n", s);
-    return 0;
-}
-"""
-# the capsule's functions, by part (the kernel's pieces are NAME_k<i>_kernel)
-PARTS = {
-    "plausibility: the inputs' ranges": ("implausible_inputs",),
-    "plausibility: the parameters' ranges": ("params_ok",),
-    "plausibility: the set-points through A": ("demands",),
-    "status checks of the results": ("check",),
-}
 
 
-def per_function(out: Path) -> dict[str, int]:
-    text = subprocess.run(
-        ["callgrind_annotate", str(out)], capture_output=True, text=True, check=True
-    ).stdout
-    counts: dict[str, int] = {}
-    for m in re.finditer(r"^\s*([\d,]+) \([^)]*\)\s+\S*:(\w+)", text, re.M):
-        name = m.group(2).removesuffix(".part.0")
-        counts[name] = counts.get(name, 0) + int(m.group(1).replace(",", ""))
-    total = re.search(r"^\s*([\d,]+) \([^)]*\)\s+PROGRAM TOTALS", text, re.M)
-    assert total is not None
-    counts["TOTAL"] = int(total.group(1).replace(",", ""))
-    return counts
+# the builds, each taking one more check out than the one before it, and what the difference
+# to the one before it costs (the inputs' ranges run the parameters' check: it goes out first)
+STEPS = (
+    ("params", "the parameters' ranges, at every step"),
+    ("inputs", "the inputs' plausible ranges (q, tau_ext, y_d, y_d_dot, ...)"),
+    ("demands", "the set-points' demands through A (and A's finiteness)"),
+)
+
+
+def _variant(source: str, name: str, cut: tuple[str, ...]) -> str:
+    for part in cut:
+        pattern, new = _cuts(name)[part]
+        source, n = re.subn(pattern, new, source)
+        if n != 1:
+            raise RuntimeError(f"guard_cost: '{part}' found {n} times in {name}.c, not once")
+    return source
 
 
 def measure(spec: Path) -> list[tuple[str, float]]:
+    """(part, instructions per step): the whole step first, then each part's cost."""
     model = itasc_spec.load(spec)
     name = model.spec.name
-    work = Path(tempfile.mkdtemp(prefix="guard_cost_"))
-    emit_and_build(model, work / "c", build_library=False)
-    nominal = "{" + ", ".join(repr(float(v)) for v in model.spec.robot.nominal_q) + "}"
-    src = LOOP.replace("NAME", name).replace("UP_", name.upper() + "_").replace("NOMINAL", nominal)
-    (work / "loop.c").write_text(src)
-    exe = work / "loop"
-    cmd = ["cc", "-std=c99", "-O2", f"-I{work / 'c'}", str(work / "loop.c")]
-    subprocess.run([*cmd, str(work / "c" / f"{name}.c"), "-o", str(exe), "-lm"], check=True)
-    runs = {}
-    for n in (1000, 3000):
-        out = work / f"cg.{n}"
-        subprocess.run(
-            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), str(n)],
-            check=True,
-            capture_output=True,
-        )
-        runs[n] = per_function(out)
-    diff = {k: (runs[3000].get(k, 0) - runs[1000].get(k, 0)) / 2000 for k in runs[3000]}
-    rows = [("the whole step (NAME_step and everything it calls)", diff["TOTAL"])]
-    kernel = sum(
-        v for k, v in diff.items() if re.fullmatch(rf"{name}_k\d+_kernel|{name}_kernel", k)
-    )
-    libm = sum(v for k, v in diff.items() if not k.startswith(name) and k != "TOTAL")
-    rows.append(("the kernel (CasADi's step), its math library calls included", kernel + libm))
-    for label, funcs in PARTS.items():
-        rows.append((label, sum(diff.get(f"{name}_{f}", 0.0) for f in funcs)))
-    rows.append(
-        (
-            "NAME_step itself (the rules, the finiteness of inputs and A)",
-            diff.get(f"{name}_step", 0.0),
-        )
-    )
-    shutil.rmtree(work, ignore_errors=True)
+    q0 = model.spec.robot.nominal_q
+    config = CConfig()
+    rows: list[tuple[str, float]] = []
+    with tempfile.TemporaryDirectory(prefix="guard_cost_") as tmp:
+        folder = Path(tmp) / "as_generated"
+        emit_and_build(model, folder, config)
+        whole = count(folder, name, q0, Path(tmp) / "run")
+        if whole.held:
+            raise RuntimeError("guard_cost: a step of the loop was held; the count is not a step's")
+        rows.append(("the whole step (NAME_step and everything it calls)", whole.per_step))
+        header = (folder / f"{name}.h").read_text(encoding="utf-8")
+        found = re.search(rf"#define {name.upper()}_NPARTS (\d+)", header)
+        parts = int(found.group(1)) if found else 1
+        source = (folder / f"{name}.c").read_text(encoding="utf-8")
+        before: float = whole.per_step
+        cut: tuple[str, ...] = ()
+        for k, (part, label) in enumerate(STEPS):
+            cut = (*cut, part)
+            other = Path(tmp) / f"without_{k}"
+            emit_and_build(model, other, config, build_library=False)
+            (other / f"{name}.c").write_text(_variant(source, name, cut), encoding="utf-8")
+            build(other, name, config, parts)
+            now = count(other, name, q0, other / "run").per_step
+            rows.append((label, before - now))
+            before = now
+        rows.append(("the three together", whole.per_step - before))
     return rows
 
 
 def main(argv: list[str]) -> int:
-    if shutil.which("valgrind") is None or shutil.which("cc") is None:
-        print("guard_cost: needs valgrind and a C compiler")
+    why = missing()
+    if why is not None:
+        print(f"guard_cost: instructions not counted: {why}")
         return 0
     spec = Path(argv[0]) if argv else ROOT / "specs" / "cylinder_lwr.yaml"
     rows = measure(spec)
@@ -118,8 +114,6 @@ def main(argv: list[str]) -> int:
     print("|---|---|---|")
     for label, value in rows:
         print(f"| {label} | {value:,.0f} | {value / total:.1%} |")
-    guard = sum(v for label, v in rows if label.startswith("plausibility"))
-    print(f"\nthe plausibility checks: {guard:,.0f} instructions, {guard / total:.1%} of the step")
     return 0
 
 
