@@ -10,24 +10,6 @@ import casadi as ca
 from itasc_spec.model.linalg import solve_spd
 
 
-def control_law(
-    w: ca.SX,
-    kp: ca.SX,
-    y: ca.SX,
-    y_d: ca.SX,
-    y_d_dot: ca.SX,
-    c_y: ca.SX,
-    tau_y: ca.SX,
-    tau_y_d: ca.SX,
-    tau_y_d_dot: ca.SX,
-) -> ca.SX:
-    """ẏ_d° = (1−W)(K_p(y_d−y) + ẏ_d) + W(K_p 𝔆_y(τ_y,d−τ_y) + 𝔆_y τ̇_y,d).
-
-    Reduces to eq. 9 at w = 0 and to eq. 22 at w = 1.
-    """
-    return bounded_control_law(w, kp, y, y_d, y_d_dot, c_y, tau_y, tau_y_d, tau_y_d_dot)[0]
-
-
 def bounded_control_law(
     w: ca.SX,
     kp: ca.SX,
@@ -40,11 +22,12 @@ def bounded_control_law(
     tau_y_d_dot: ca.SX,
     travel: Sequence[float | None] = (),
 ) -> tuple[ca.SX, ca.SX]:
-    """(ẏ_d°, cut): eq. 25 with the force branch of each output i that has a travel bound d_i
-    (``travel[i]``, the search distance of a force-controlled approach; None: none) kept
-    within the band |y_i − y_d,i| <= d_i (:func:`travel_bound`), and per output the velocity
-    W (f − f_bounded) the bound took away (0 without a bound: then ẏ_d° is eq. 25's, operation
-    for operation)."""
+    """(ẏ_d°, cut): eq. 25, ẏ_d° = (1−W)(K_p(y_d−y) + ẏ_d) + W(K_p 𝔆_y(τ_y,d−τ_y) + 𝔆_y τ̇_y,d)
+    (eq. 9 at w = 0, eq. 22 at w = 1), with the force branch of each output i that has a travel
+    bound d_i (``travel[i]``, the search distance of a force-controlled approach; None: none)
+    kept within the band |y_i − y_d,i| <= d_i (:func:`travel_bound`), and per output the
+    velocity W (f − f_bounded) the bound took away (0 without a bound: then ẏ_d° is eq. 25's,
+    operation for operation)."""
     position = kp * (y_d - y) + y_d_dot
     force = kp * ca.mtimes(c_y, tau_y_d - tau_y) + ca.mtimes(c_y, tau_y_d_dot)
     cut = ca.SX.zeros(force.shape[0], 1)
