@@ -163,7 +163,8 @@ def _align(
 
 
 def special_configurations(model: Model) -> dict[str, np.ndarray]:
-    """Joint configurations where the robot, a VKC or A is singular ("nominal" first)."""
+    """Joint configurations where the robot, a VKC or A is singular, or a joint at its limit
+    ("nominal" first)."""
     q0 = np.array(model.spec.robot.nominal_q)
     problem = ref_problem(model)
     out = {"nominal": q0}
@@ -190,6 +191,10 @@ def special_configurations(model: Model) -> dict[str, np.ndarray]:
     start = q0 + np.where(np.arange(model.n) == 0, 0.3, 0.0)
     out["gimbal_cylinder"] = _align(problem, start, tangent)
     out["nominal_q7"] = np.where(np.arange(model.n) == 6, 0.7, q0)  # the tool point kept
+    # the elbow 5 mrad inside its lower limit: a step that moves it on is JOINT_LIMIT (the input
+    # plausibility of issue 12 holds the random wanderings that used to reach the limits)
+    elbow = model.spec.robot.joints[3]
+    out["elbow_at_limit"] = np.where(np.arange(model.n) == 3, elbow.lower + 0.005, q0)
     return out
 
 
