@@ -25,6 +25,6 @@ metrics:
      note: "(to the band's edge)"}
   - {kind: contact_lost_time, output: cyl.h, window: gone, bound: {relative: 0.1},
      note: "(eq. 28 to the edge)"}
-  - {kind: status_steps, bit: CONTACT_LOST, share: true, window: [10.0, 11.0],
+  - {kind: status_steps, bits: [CONTACT_LOST], share: true, window: [10.0, 11.0],
      bound: {above: 99.99}, note: "(every step, said until the end)"}
   - {kind: held_steps, window: gone, bound: {below: 1}, note: "(a warning, the steps taken)"}

@@ -18,4 +18,4 @@ faults:
 windows: {gone: [5.0, 11.0]}
 metrics:
   - {kind: output_travel, output: cyl.h, window: gone}
-  - {kind: status_steps, bit: CONTACT_LOST, share: true, window: gone}
+  - {kind: status_steps, bits: [CONTACT_LOST], share: true, window: gone}

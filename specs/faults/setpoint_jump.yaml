@@ -15,7 +15,7 @@ setpoints:
 windows: {jump: [6.0, 9.0]}
 metrics:
   - {kind: joint_rate, window: jump}
-  - {kind: status_steps, bit: VELOCITY_LIMIT, window: jump}
-  - {kind: status_steps, bit: JOINT_LIMIT, window: jump}
+  - {kind: status_steps, bits: [VELOCITY_LIMIT], window: jump}
+  - {kind: status_steps, bits: [JOINT_LIMIT], window: jump}
   - {kind: joint_margin, window: jump}
   - {kind: held_steps, window: jump}

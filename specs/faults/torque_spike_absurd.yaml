@@ -20,7 +20,7 @@ faults:
      stop: 11.2005}
 metrics:
   - {kind: held_steps, window: [11.2, 11.3], bound: {above: 0, below: 2}, note: "(exactly 1)"}
-  - {kind: status_steps, bit: IMPLAUSIBLE_MEASUREMENT, window: [11.2, 11.3],
+  - {kind: status_steps, bits: [IMPLAUSIBLE_MEASUREMENT], window: [11.2, 11.3],
      bound: {above: 0, below: 2}, note: "(exactly 1)"}
   - {kind: force_deviation, output: cyl.h, source: contact, window: [11.2, 13.0],
      bound: {below: 0.01}}

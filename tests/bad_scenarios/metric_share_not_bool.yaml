@@ -4,4 +4,4 @@
 spec: ../../specs/cylinder_lwr.yaml
 duration: 2.0
 metrics:
-  - {kind: status_steps, bit: CONTACT_LOST, share: 100}
+  - {kind: status_steps, bits: [CONTACT_LOST], share: 100}
