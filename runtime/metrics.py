@@ -26,7 +26,6 @@ from runtime.loop import RunLog
 from runtime.metric_view import Figure, RunView, judge, scaled, stat_of
 from runtime.scenario import Metric, Scenario
 
-
 # ---- errors and forces ---------------------------------------------------------------------------
 
 
@@ -81,7 +80,9 @@ def tool_error(r: RunView, mt: Metric) -> Figure:
     scale, unit = scaled(mt, "mm")
     p, p_d = tool_points(r, task, r.sel(mt))
     e = scale * np.linalg.norm(p - p_d, axis=1)
-    return judge(mt, f"{mt.stat} tool position error ({task})", stat_of(e, mt.stat), mt.target, unit)
+    return judge(
+        mt, f"{mt.stat} tool position error ({task})", stat_of(e, mt.stat), mt.target, unit
+    )
 
 
 def force(r: RunView, mt: Metric) -> Figure:

@@ -284,9 +284,7 @@ def _parse_unit(name: str) -> Unit:
     return Unit.parse(name)
 
 
-def _signal(
-    k: Kind, layout: Layout, fill: str = "", plausible: Bounds | None = None
-) -> Signal:
+def _signal(k: Kind, layout: Layout, fill: str = "", plausible: Bounds | None = None) -> Signal:
     name = k.name.format(fill) if fill else k.name
     dims = [layout.size(a) for a in k.axes]
     shape = (dims[0], dims[1]) if len(dims) == 2 else (dims[0], 1) if dims else (1, 1)

@@ -124,8 +124,8 @@ class Bound:
 
 @dataclass(frozen=True)
 class FlagCheck:
-    """A flag of ``NAME_step`` on a taken step: ``out->FIELD`` (per joint, per output or scalar) is not
-    ``idle``: the limit handling acted (or a travel bound cut the force branch)."""
+    """A flag of ``NAME_step`` on a taken step: ``out->FIELD`` (per joint, per output or scalar)
+    is not ``idle``: the limit handling acted (or a travel bound cut the force branch)."""
 
     field: str
     scalar: bool
