@@ -42,6 +42,13 @@ def evaluate(model: Model, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarra
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+def plausible_torque(model: Model) -> np.ndarray:
+    """The largest |tau_ext| per joint the step takes (the signal table's plausible range)."""
+    sig = next(s for s in model.inputs if s.name == "tau_ext")
+    assert sig.plausible is not None
+    return np.array([hi for _, hi in sig.plausible])
+
+
 def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     """``python cli.py ARGS`` as a user runs it, output captured."""
     return subprocess.run(

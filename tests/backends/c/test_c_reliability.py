@@ -19,7 +19,7 @@ from itasc_spec.backends.casadi import CasadiController
 from itasc_spec.model import Model
 from itasc_spec.model.status import Tolerances
 from itasc_spec.ranges import PARAMETERS, parameter_range
-from tests.conftest import CYLINDER_SPEC, random_state, ref_problem
+from tests.conftest import CYLINDER_SPEC, plausible_torque, random_state, ref_problem
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)
@@ -67,13 +67,15 @@ def implausible_bound(lib: CLibrary) -> np.ndarray:
 # --- item 1: one absurd but finite sample --------------------------------------------------------
 
 
-def test_an_absurd_torque_sample_is_slowed_down_to_the_limits(built) -> None:  # type: ignore[no-untyped-def]
-    """With limits on (the default) the same sample is taken within the velocity limits: the
-    command moves by at most period × the limit, and SATURATED | TASK_SCALED say so."""
+def test_a_large_torque_sample_is_slowed_down_to_the_limits(built) -> None:  # type: ignore[no-untyped-def]
+    """A torque sample within its plausible range (9 × the joint's effort: an absurd one is held
+    as IMPLAUSIBLE_MEASUREMENT, below) asks for a large velocity; with limits on (the default)
+    the step is taken within the velocity limits: the command moves by at most period × the
+    limit, and SATURATED | TASK_SCALED say so."""
     model, lib = built
     c, q0, y = started(lib)
     bad = np.zeros(7)
-    bad[6] = 1e300
+    bad[1] = 0.9 * plausible_torque(model)[1]  # joint 2: 1584 N.m (joint 7's turns the tool)
     before = c.q_cmd
     out = c.step(q0, bad, y)
     status = Status(int(out["status"]))

@@ -18,7 +18,7 @@ import itasc_spec
 from itasc_spec.backends.fmu import FmuConfig, emit_and_build
 from itasc_spec.backends.fmu.controller import FmuController
 from itasc_spec.model import Model
-from tests.conftest import CYLINDER_SPEC
+from tests.conftest import CYLINDER_SPEC, plausible_torque
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the FMU", allow_module_level=True)
@@ -43,13 +43,6 @@ def cyl(tmp_path_factory: pytest.TempPathFactory) -> Built:
     (fmu, _), _ = emit_and_build(model, out)
     manifest = json.loads((out / "manifest.json").read_text())
     return Built(model, fmu, int(manifest["fmu"]["max_steps_per_call"]))
-
-
-def plausible_torque(model: Model) -> np.ndarray:
-    """The largest |tau_ext| per joint the step takes (the signal table's plausible range)."""
-    sig = next(s for s in model.inputs if s.name == "tau_ext")
-    assert sig.plausible is not None
-    return np.array([hi for _, hi in sig.plausible])
 
 
 def inputs_at(model: Model) -> dict[str, np.ndarray]:
@@ -148,9 +141,8 @@ def test_an_absurd_torque_sample_is_held_and_a_large_one_slowed_by_the_fmu(cyl: 
             _same(f.step(**x), twin.step(**x))
         # a plausible but large one asks for a velocity the limit handling slows down
         before = f.outputs_now()["q_cmd_next"]
-        big = 0.9 * plausible_torque(cyl.model)[6]
-        out = f.step(**dict(x, tau_ext=np.where(np.arange(cyl.model.n) == 6, big, 0.0)))
-        twin.step(**dict(x, tau_ext=np.where(np.arange(cyl.model.n) == 6, big, 0.0)))
+        big = np.where(np.arange(cyl.model.n) == 1, 0.9 * plausible_torque(cyl.model), 0.0)
+        out = f.step(**dict(x, tau_ext=big))  # joint 2: 1584 N.m
         status = int(out["status"])
         assert status & (256 | 512) == 256 | 512 and not status & 1024, status
         assert np.all(np.abs(out["qdot_d"]) <= limits) and 0 <= out["task_scale"][0] < 1
