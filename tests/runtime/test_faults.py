@@ -96,9 +96,6 @@ def test_every_fault_case_meets_its_bounds(path: Path, runs: dict[str, RunLog]) 
     assert not log.figures[0].name.startswith("not measured")
     failed = [f.row() for f in log.figures if f.passed is False]
     own = log.figures[: len(log.scenario.metrics)]
-    if path.stem == "setpoint_jump":  # recorded until the hard limits are in the step
-        assert log.figures[0].measured > 100.0  # today: the command runs past its velocity limit
-        return
     assert not failed, failed
     if "recorded" in log.scenario.title:
         assert all(f.passed is None for f in own)
@@ -136,3 +133,21 @@ def test_the_report_has_a_section_per_fault_case(studies: list[Study]) -> None:
     lines = robustness_lines(studies)
     assert lines[0] == "## Runtime safety (issues 6 and 12)"
     assert sum(line.startswith("### Fault: ") for line in lines) == len(CASES)
+
+
+def test_the_set_point_jump_without_the_joint_limits_runs_past_them(
+    runs: dict[str, RunLog], workdir: Path
+) -> None:
+    """The same jump with solver.limits: off (today's eq. 8): the joints run beyond their
+    velocity limits and the command past a position limit, with warnings only; with the limits
+    on (the case as written) neither, the task slowed down instead."""
+    model, sc = prepare(None, FAULTS / "setpoint_jump.yaml", limits=False)
+    off = run_prepared(model, sc, BACKEND, workdir)
+    rate, margin = off.figures[0], off.figures[1]
+    assert rate.measured > 100.0 and not rate.passed, rate.row()
+    assert margin.measured < 0.0, margin.row()
+    assert (off.status & int(Status.VELOCITY_LIMIT)).any()
+    assert not (off.status & int(Status.TASK_SCALED)).any()
+    on = runs["setpoint_jump"]
+    assert on.figures[0].measured <= 100.0 * (1 + 1e-9)
+    assert (on.status & int(Status.TASK_SCALED)).any()
