@@ -191,10 +191,12 @@ def special_configurations(model: Model) -> dict[str, np.ndarray]:
     start = q0 + np.where(np.arange(model.n) == 0, 0.3, 0.0)
     out["gimbal_cylinder"] = _align(problem, start, tangent)
     out["nominal_q7"] = np.where(np.arange(model.n) == 6, 0.7, q0)  # the tool point kept
-    # the elbow 5 mrad inside its lower limit: a step that moves it on is JOINT_LIMIT (the input
-    # plausibility of issue 12 holds the random wanderings that used to reach the limits)
+    # the elbow 0.02 rad beyond its lower limit, within the plausible q (10 % of its range): a
+    # command from there is JOINT_LIMIT until it is back (the input plausibility of issue 12
+    # holds the random wanderings far outside that used to reach it, and with the joint limits
+    # on a command inside never leaves)
     elbow = model.spec.robot.joints[3]
-    out["elbow_at_limit"] = np.where(np.arange(model.n) == 3, elbow.lower + 0.005, q0)
+    out["elbow_beyond_limit"] = np.where(np.arange(model.n) == 3, elbow.lower - 0.02, q0)
     return out
 
 

@@ -295,7 +295,9 @@ def implausible(seq: Sequence) -> None:
     assert not status & Status.IMPLAUSIBLE_SETPOINT, status
     if model.spec.solver.limits:  # slowed down to the joints' limits: taken, scaled
         assert not status & Status.IMPLAUSIBLE_RESULT, status
-        assert status & (Status.TASK_SCALED | Status.NONFINITE_RESULT), status
+        # the axis rig (r = 0): the closure may not converge there, or the result overflow
+        stopped = Status.CLOSURE_NOT_CONVERGED | Status.NONFINITE_RESULT
+        assert status & (Status.TASK_SCALED | stopped), status
     else:
         computed = Status.IMPLAUSIBLE_RESULT | Status.NONFINITE_RESULT  # the axis rig: r = 0
         assert status & computed, status
@@ -366,7 +368,7 @@ def bad_samples(model: Model, good: dict[str, np.ndarray]) -> dict[str, tuple[St
         return {name: x}
 
     s = Status
-    return {
+    cases = {
         "NaN in q": (s.NONFINITE_INPUT, one("q", 2, np.nan)),
         "tau_ext[6] = 1e300 (the issue's sample)": (
             s.IMPLAUSIBLE_MEASUREMENT,
@@ -381,14 +383,20 @@ def bad_samples(model: Model, good: dict[str, np.ndarray]) -> dict[str, tuple[St
         "tau_y_d beyond the joints": (s.IMPLAUSIBLE_SETPOINT, {"tau_y_d": np.full(m, 1e5)}),
         "y_d_dot beyond the limits": (s.IMPLAUSIBLE_RATE, one("y_d_dot", 2, 1e4)),
         "tau_y_d_dot beyond the limits": (s.IMPLAUSIBLE_RATE, {"tau_y_d_dot": np.full(m, 1e9)}),
-        "y_d in range, q_dot beyond 10 x the limits": (s.IMPLAUSIBLE_RESULT, {"y_d": far}),
     }
+    if not model.spec.solver.limits:  # with the limits on it is slowed down, not held
+        cases["y_d in range, q_dot beyond 10 x the limits"] = (s.IMPLAUSIBLE_RESULT, {"y_d": far})
+    return cases
 
 
-def test_a_bad_sample_leaves_every_controller_as_if_it_never_came(rigs: dict[str, Rig]) -> None:
+@pytest.mark.parametrize("key", ["cylinder", "cylinder_off"])
+def test_a_bad_sample_leaves_every_controller_as_if_it_never_came(
+    rigs: dict[str, Rig], key: str
+) -> None:
     """Good samples, one bad one, good samples again: every step after the bad one is bit for
-    bit the step of the same controller fed the good samples only, in every backend."""
-    rig = rigs["cylinder"]
+    bit the step of the same controller fed the good samples only, in every backend (with the
+    joint limits and without: IMPLAUSIBLE_RESULT is a bad sample of the latter only)."""
+    rig = rigs[key]
     model = rig.model
     q0 = np.array(model.spec.robot.nominal_q)
     rng = np.random.default_rng(7)

@@ -687,7 +687,7 @@ int main(int argc, char **argv) {
                 q[j] += d > 0.02 ? 0.02 : d < -0.02 ? -0.02 : d;
             }
             free(in);
-            if (hd_chance(0.003)) tamper_params(c, q, y_ref);
+            if (hd_chance(0.003) && steps + 3 <= n_steps) tamper_params(c, q, y_ref); /* 3 steps */
             if (hd_chance(0.02)) try_set_params(c);
             if (hd_chance(0.005)) try_set_state(c);
         }

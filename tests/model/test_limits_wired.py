@@ -101,8 +101,9 @@ def run_properties(model: Model, steps: int, seed: int) -> dict[str, int]:
     y_d = y0.copy()
     for k in range(steps):
         kind = k % 50
-        if kind == 0:  # a new set-point: near, far, absurdly far
-            y_d = y0 + rng.uniform(-1, 1, model.m) * rng.choice([0.01, 0.3, 3.0, 1e3])
+        if kind == 0:  # a new set-point: near, far, absurdly far (1e3: beyond the plausible
+            # set-points, held as IMPLAUSIBLE_SETPOINT since issue 12)
+            y_d = y0 + rng.uniform(-1, 1, model.m) * rng.choice([0.01, 0.3, 1.0, 3.0, 1e3])
         given = y_d.copy()
         if kind == 17:
             given = np.full(model.m, 1e300)

@@ -18,7 +18,8 @@ H = 0  # the row of h
 
 
 def test_the_bounded_law_matches_the_reference_on_both_sides_of_the_band() -> None:
-    model = itasc_spec.load(SEARCH_SPEC, {"h": "force"})
+    # eq. 8 as the reference solves it: without the joint limits (issue 11, tested on their own)
+    model = itasc_spec.load(SEARCH_SPEC, {"h": "force"}, limits=False)
     problem = ref_problem(model)
     assert [o.travel for o in problem.outputs] == [TRAVEL, None, None, None, None, None]
     rng = np.random.default_rng(12)

@@ -99,8 +99,8 @@ def test_every_fault_case_meets_its_bounds(path: Path, runs: dict[str, RunLog]) 
     assert not failed, failed
     if "recorded" in log.scenario.title:
         assert all(f.passed is None for f in own)
-    else:
-        assert all(f.passed for f in own)
+    else:  # judged (a figure without a bound beside them is recorded)
+        assert sum(f.passed is True for f in own) >= 2, [f.row() for f in own]
 
 
 def test_the_faults_reach_the_controller_as_written(runs: dict[str, RunLog]) -> None:

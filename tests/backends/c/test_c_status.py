@@ -97,7 +97,7 @@ def test_the_limits_keep_a_set_point_jump_within_the_velocity_limits(built: Buil
     limits = _qdot_max(lib)
     q0 = np.array(model.spec.robot.nominal_q)
     y0 = lib.controller().step(q0)["y"].ravel()
-    for jump in (1e-3, 0.1, 10.0):
+    for jump in (1e-3, 0.1, 1.0):  # 1 m|rad: within the plausible set-points (issue 12)
         c = lib.controller()
         out = c.step(q0, y_d=y0 + jump)
         status = Status(int(out["status"]))
@@ -105,7 +105,7 @@ def test_the_limits_keep_a_set_point_jump_within_the_velocity_limits(built: Buil
         assert status & ~Status.SINGULAR_A in (Status.OK, scaled), status
         assert np.all(np.abs(out["qdot_d"].ravel()) <= limits)
         assert (status & scaled == scaled) == (float(out["task_scale"][0]) < 1.0)
-    assert status & scaled == scaled  # the last, 10 away, is scaled
+    assert status & scaled == scaled  # the last, 1 away, is scaled
 
 
 # --- status at a VKC singularity: r = 0 for the cylinder ----------------------------------------
