@@ -213,8 +213,10 @@ def test_float_step_within_the_documented_bound(
                 flip = got[name].ravel() != value.ravel()
                 dq = np.abs(got["qdot_d"].ravel() - want["qdot_d"].ravel())
                 err = float(dq[flip].max(initial=0.0) / np.abs(want["qdot_d"]).max())
-            else:
-                err = float(np.abs(got[name] - value).max() / np.abs(value).max())
+            else:  # relative; absolute where the value is 0 (ydot_cut without a travel bound)
+                diff, scale = np.abs(got[name] - value).max(), np.abs(value).max()
+                err = float(diff / scale if scale > 0.0 else diff)
+            assert not np.isnan(err), name
             worst[name] = max(worst.get(name, 0.0), err)
     assert set(worst) == set(bounds)
     over = {k: (v, bounds[k]) for k, v in worst.items() if not v <= bounds[k]}
