@@ -27,6 +27,7 @@ so the CasADi Function, the C library and the FMU compute the same.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,6 +36,7 @@ import numpy as np
 
 from itasc_spec.model.control import eq8_parts, solve_joint_velocity
 from itasc_spec.model.linalg import ldl, ldl_solve
+from itasc_spec.spec.schema import DEFAULT_MOTION_RATIO
 
 DBL_MAX = 1.7976931348623157e308  # a float kernel holds FLT_MAX instead (backends/c/kernel.py)
 
@@ -212,6 +214,35 @@ def _plane(
     return s, t, s_lo <= s_hi
 
 
+def _motion_cap(
+    best: tuple[ca.SX, list[ca.SX]],
+    uniform: tuple[ca.SX, list[ca.SX]],
+    q0: list[ca.SX],
+    w: ca.SX,
+    ratio: float,
+) -> tuple[ca.SX, list[ca.SX]]:
+    """SNS's result (s_c, q̇_c) moved towards iteration 0's (s_u, q̇_u: the uniform scaling, or
+    the box's point nearest 0 with s = −1 when none fits) until the joint motion is within the
+    cap: ``q̇ = q̇_c + μ (q̇_u − q̇_c)``, the least μ ∈ [0, 1] with ‖n‖_W ≤ √(κ² − 1) s ‖q̇⁰‖_W,
+    n = q̇ − s q̇⁰ the null-space part (docs/math.md, "A blocked task"). μ = 0, q̇_c in every
+    bit, where the cap holds (or a norm overflows: NaN compares false)."""
+    (s_c, q_c), (s_u, q_u) = best, uniform
+    n = len(q0)
+    s_c0, s_u0 = ca.fmax(s_c, 0), ca.fmax(s_u, 0)
+    task = math.sqrt(ratio * ratio - 1) * ca.sqrt(
+        sum((w[i] * q0[i] * q0[i] for i in range(1, n)), w[0] * q0[0] * q0[0])
+    )
+    null = [q_c[i] - s_c0 * q0[i] for i in range(n)]
+    null_size = ca.sqrt(sum((w[i] * null[i] * null[i] for i in range(1, n)), w[0] * null[0] ** 2))
+    # along the segment ‖n‖ = (1 − μ) ‖n_c‖ and s = s_c − μ (s_c − s_u): the cap is
+    # (1 − μ) D ≤ N with D = ‖n_c‖ − task (s_c − s_u), N = task · s_u
+    over = null_size - task * (s_c0 - s_u0)
+    room = task * s_u0
+    mu = ca.if_else(over > room, (over - room) / over, 0)
+    q = [q_c[i] + mu * (q_u[i] - q_c[i]) for i in range(n)]
+    return s_c + mu * (s_u - s_c), q
+
+
 def sns_joint_velocity(
     a: ca.SX,
     ydot: ca.SX,
@@ -222,13 +253,18 @@ def sns_joint_velocity(
     ub: ca.SX,
     null_joints: tuple[int, ...] = (),
     tol: SnsTolerances = _DOUBLE,
+    motion_ratio: float = DEFAULT_MOTION_RATIO,
 ) -> SnsResult:
     """The joint velocity of eq. 8 kept inside [lb, ub] by SNS (lb ≤ ub, neither NaN).
 
     ``null_joints``: joints that move in the task's null space at the nominal pose
     (:func:`null_space_joints`); the last stage uses the best conditioned of their null-space
     motions (and of the last critical joint's, after SNS iterations or when none is given). A
-    joint the task fixes (the LWR's elbow in a 6-D task, a joint output's joint) has none."""
+    joint the task fixes (the LWR's elbow in a 6-D task, a joint output's joint) has none.
+
+    ``motion_ratio`` κ ≥ 1 (inf: no cap): the result spends at most κ times the joint motion
+    of eq. 8 for the task velocity it achieves, ‖q̇‖_W ≤ κ s ‖q̇⁰‖_W; a task that needs more
+    (a blocked task) is held (:func:`_motion_cap`)."""
     m, n = a.shape
     eq8 = eq8_parts(a, ydot, joint_weights, conflict_weights, damping)
     qdot0 = solve_joint_velocity(a, ydot, joint_weights, conflict_weights, damping)
@@ -261,6 +297,7 @@ def sns_joint_velocity(
     uniform = _clip([crit.s * q for q in q0], lb, ub)
     best_q = [ca.if_else(fits, uniform[i], best_q[i]) for i in range(n)]
     alive = ca.logic_not(feasible0)
+    uniform_s, uniform_q = best_s, best_q  # ‖q̇‖_W = s ‖q̇⁰‖_W: within any motion cap
 
     # the SNS iterations 1 … r−1, then the last stage, on the set of joints held so far
     r = max(n - m, 0)
@@ -322,6 +359,11 @@ def sns_joint_velocity(
         better = _all([valid, fits_k, exact(q_k, s_k), s_k >= best_s])
         best_s = ca.if_else(better, s_k, best_s)
         best_q = [ca.if_else(better, q_k[i], best_q[i]) for i in range(n)]
+
+    if r >= 1 and motion_ratio < math.inf:
+        best_s, best_q = _motion_cap(
+            (best_s, best_q), (uniform_s, uniform_q), q0, joint_weights, motion_ratio
+        )
 
     # q̇⁰ itself where it is inside the box, and where it is not finite (eq. 8 at a singularity
     # or an overflow): the step is then held as today's is (NONFINITE_RESULT), not hidden

@@ -104,7 +104,8 @@ class Model:
                 ROUNDING_GUARDS[real],
             )
             tol = SNS_TOLERANCES[real]
-            res = sns_joint_velocity(a, ydot, *args, lb, ub, self.null_space_joints, tol)
+            ratio = self.spec.solver.motion_ratio
+            res = sns_joint_velocity(a, ydot, *args, lb, ub, self.null_space_joints, tol, ratio)
             qdot, scale, saturation = res.qdot, res.scale, res.saturation
         else:
             qdot, scale, saturation = solve_joint_velocity(a, ydot, *args), ca.SX(1.0), None

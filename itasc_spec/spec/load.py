@@ -28,7 +28,14 @@ from itasc_spec.spec.reader import (
     type_name,
 )
 from itasc_spec.spec.robot import robot as read_robot
-from itasc_spec.spec.schema import ControlSpec, RuntimeSpec, SolverSpec, Spec, TaskSpec
+from itasc_spec.spec.schema import (
+    DEFAULT_MOTION_RATIO,
+    ControlSpec,
+    RuntimeSpec,
+    SolverSpec,
+    Spec,
+    TaskSpec,
+)
 from itasc_spec.spec.tasks import tasks as read_tasks
 from itasc_spec.spec.yaml_source import Node, key_locations, read_yaml
 
@@ -191,7 +198,7 @@ def _solver(node: Node | None, n: int | None, errors: Errors) -> SolverSpec:
     damping, iters = DEFAULT_DAMPING, DEFAULT_CLOSURE_ITERATIONS
     if node is None:
         return SolverSpec(weights, damping, iters)
-    keys = ("joint_weights", "damping", "closure_iterations", "limits")
+    keys = ("joint_weights", "damping", "closure_iterations", "limits", "motion_ratio")
     m = Mapping(node, "solver", keys, errors)
     if (wnode := m.get("joint_weights")) is not None and n is not None:
         read = errors.attempt(as_broadcast, wnode, "solver.joint_weights", n, True, "")
@@ -207,7 +214,18 @@ def _solver(node: Node | None, n: int | None, errors: Errors) -> SolverSpec:
     if (lnode := m.get("limits")) is not None:
         read_limits = errors.attempt(_on_off, lnode, "solver.limits")
         limits = limits if read_limits is None else read_limits
-    return SolverSpec(weights, damping, iters, limits)
+    ratio = DEFAULT_MOTION_RATIO
+    if (rnode := m.get("motion_ratio")) is not None:
+        ratio = errors.attempt(_motion_ratio, rnode) or ratio
+    return SolverSpec(weights, damping, iters, limits, ratio)
+
+
+def _motion_ratio(node: Node) -> float:
+    valid = "a number from 1 to 1e6 (default 10)"
+    value = as_float(node, "solver.motion_ratio", valid)
+    if not 1.0 <= value <= 1e6:
+        raise SpecError(node.loc, "solver.motion_ratio", f"{value} is outside 1 .. 1e6", valid)
+    return value
 
 
 def _on_off(node: Node, key: str) -> bool:

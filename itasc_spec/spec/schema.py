@@ -151,12 +151,18 @@ class TaskSpec:
         return not self.vkc
 
 
+# solver.motion_ratio's default κ: a limited step moves the joints at most κ times as much as
+# eq. 8 would for the task velocity it achieves (docs/math.md, "A blocked task")
+DEFAULT_MOTION_RATIO = 10.0
+
+
 @dataclass(frozen=True)
 class SolverSpec:
     joint_weights: tuple[float, ...]
     damping: float  # λ
     closure_iterations: int
     limits: bool = True  # solver.limits: the joint limits held by SNS (on) or only reported (off)
+    motion_ratio: float = DEFAULT_MOTION_RATIO  # solver.motion_ratio κ ≥ 1 (with limits on)
 
 
 @dataclass(frozen=True)
