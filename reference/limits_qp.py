@@ -7,6 +7,10 @@ limited joint velocity is not computed by SNS at all but as the optimum of
 
     maximise s  subject to  A q̇ = s ẏ,  lb ≤ q̇ ≤ ub,  0 ≤ s ≤ 1           (an LP, HiGHS)
     minimise q̇ᵀ W_q q̇  subject to  A q̇ = s_opt ẏ,  lb ≤ q̇ ≤ ub         (a QP, proxsuite)
+
+then held to the motion cap of docs/math.md ("A blocked task", :func:`capped`): at most κ times
+the joint motion ‖q̇‖_W of the unlimited least-norm solution for the same task velocity, on the
+segment from the uniform scaling of that solution to the optimum.
 """
 
 from __future__ import annotations
@@ -117,3 +121,58 @@ def optimum(
         if qdot is not None:
             return Optimum(s, qdot)
     return Optimum(s, np.full(len(lb), np.nan))
+
+
+def least_norm_unlimited(a: np.ndarray, ydot: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The least W_q-norm q̇ with A q̇ = ẏ and no bounds (a least-squares solve in √W q̇)."""
+    root = np.sqrt(weights)
+    return np.linalg.lstsq(a / root, ydot, rcond=None)[0] / root
+
+
+def uniform_scaling(q0: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float | None:
+    """The largest s ∈ [0, 1] with lb ≤ s q̇⁰ ≤ ub; None if there is none."""
+    lo, hi = 0.0, 1.0
+    for q, low, up in zip(q0, lb, ub, strict=True):
+        if q == 0.0:
+            if not low <= 0.0 <= up:
+                return None
+            continue
+        a, b = sorted((low / q, up / q))
+        lo, hi = max(lo, a), min(hi, b)
+    return hi if lo <= hi else None
+
+
+def capped(
+    a: np.ndarray,
+    ydot: np.ndarray,
+    weights: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    ratio: float,
+) -> Optimum | None:
+    """The limited joint velocity with the motion cap κ = ``ratio`` (docs/math.md, "A blocked
+    task"): the optimum (s*, q̇*) of :func:`optimum`, and the uniform scaling (s_u, s_u q̇⁰)
+    of the unlimited least-norm q̇⁰; the point of the segment between them with the largest s
+    and ‖q̇‖_W ≤ κ s ‖q̇⁰‖_W. Without a uniform scaling (no s with s q̇⁰ in the box) an optimum
+    beyond the cap gives s = 0 and the box's point nearest 0. None where :func:`optimum` is."""
+    opt = optimum(a, ydot, weights, lb, ub)
+    if opt is None or not np.all(np.isfinite(opt.qdot)):
+        return opt
+    q0 = least_norm_unlimited(a, ydot, weights)
+    s_u = uniform_scaling(q0, lb, ub)
+
+    def norm(x: np.ndarray) -> float:
+        return float(np.sqrt(np.sum(weights * x * x)))
+
+    def within(s: float, q: np.ndarray) -> bool:
+        return norm(q) <= ratio * s * norm(q0) * (1 + 1e-12)
+
+    if within(opt.s, opt.qdot):
+        return opt
+    if s_u is None:
+        return Optimum(0.0, np.clip(0.0, lb, ub))
+    # q̇(λ) = s(λ) q̇⁰ + λ n*, n* = q̇* − s* q̇⁰ ∈ ker A (W-orthogonal to q̇⁰):
+    # ‖q̇(λ)‖² = s(λ)² ‖q̇⁰‖² + λ² ‖n*‖² ≤ κ² s(λ)² ‖q̇⁰‖²  ⇔  λ ‖n*‖ ≤ √(κ² − 1) s(λ) ‖q̇⁰‖
+    task = np.sqrt(ratio**2 - 1) * norm(q0)
+    lam = task * s_u / (norm(opt.qdot - opt.s * q0) - task * (opt.s - s_u))
+    return Optimum(s_u + lam * (opt.s - s_u), s_u * q0 + lam * (opt.qdot - s_u * q0))

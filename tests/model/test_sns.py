@@ -12,6 +12,7 @@ import pytest
 
 import itasc_spec
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity
+from itasc_spec.spec.schema import DEFAULT_MOTION_RATIO
 from reference import limits_qp as ref
 from sampling.limit_cases import Case, Problems
 from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_problem
@@ -19,6 +20,7 @@ from tests.conftest import CYLINDER_SPEC, TWO_TASK_SPEC, random_state, ref_probl
 SPECS = [CYLINDER_SPEC, TWO_TASK_SPEC]
 IDS = ["cylinder", "two_task"]
 DBL_MAX = 1.7976931348623157e308
+MOTION_RATIO = DEFAULT_MOTION_RATIO  # the spec's default κ, which Problems' SNS is built with
 
 
 def problems(spec_path, accel: float = math.inf) -> Problems:  # type: ignore[no-untyped-def]
@@ -92,7 +94,7 @@ def test_scaling_against_the_lp_and_qp(spec_path, damping, accel: float) -> None
         qdot, s, _ = p.solve(case)
         assert np.all(qdot >= case.lb) and np.all(qdot <= case.ub)
         target = case.ydot if case.damping == 0.0 else case.a @ case.eq8()
-        opt = ref.optimum(case.a, target, case.joint_weights, case.lb, case.ub)
+        opt = ref.capped(case.a, target, case.joint_weights, case.lb, case.ub, MOTION_RATIO)
         if opt is None:  # no q̇ in the box keeps A q̇ ∥ ẏ (a joint must brake, the others
             infeasible += 1  # cannot make up for it within their acceleration)
             assert s == 0.0
