@@ -19,7 +19,11 @@ velocity it achieves and r = n − m the degree of redundancy:
 * the result is the candidate with the largest s (the last stage's on a tie); a candidate is
   clipped into the box and used only if it reproduces ``s ẏ*`` to 1e-10, so no candidate can
   leave the box or distort the task; if none fits (no s ≥ 0: only with acceleration bounds that
-  exclude q̇ = 0), the box's point nearest to 0, s = 0.
+  exclude q̇ = 0), the box's point nearest to 0, s = 0;
+* the motion cap (``solver.motion_ratio`` κ): the result is moved towards iteration 0's until
+  ‖q̇‖_W ≤ κ s ‖q̇⁰‖_W, so a task the limits block (one that would need many times eq. 8's joint
+  motion per unit of task motion) is held, s = 0, instead of being followed at s ≈ 1e-3 with
+  a null-space joint at its velocity limit (:func:`_motion_cap`).
 
 No branch depends on data: every stage is computed and the result selected with ``if_else``,
 so the CasADi Function, the C library and the FMU compute the same.

@@ -2,7 +2,9 @@
 # two-task spec's joint output lwr_joint_3 sent to 3.3 rad, beyond its position limit
 # (2.967 rad), and back to 0. The joint stops at the limit less its margin (0.05 rad), the task
 # stops there along its error (TASK_SCALED) without drifting elsewhere, and resumes when the
-# set-point comes back.
+# set-point comes back. While it is stopped the task is held (docs/math.md, "A blocked task":
+# without lwr_joint_6 the task would need 86 times the joint motion of eq. 8, beyond
+# solver.motion_ratio's 10): the other joints stand still, none is driven along the null space.
 title: lwr_joint_3's set-point beyond its position limit (3.3 rad, the limit 2.967) and back, limits on
 spec: ../two_task_lwr.yaml
 sensing: estimated
@@ -27,7 +29,9 @@ metrics:
   - {kind: tool_error, window: steady, target: 0, bound: {below: 1},
      name: steady-state tool error}
   - {kind: joint_rate}
-  - {kind: joint_rate, window: blocked, name: peak joint command rate while the task is blocked}
-  - {kind: joint_acceleration, window: blocked,
+  - {kind: joint_rate, window: blocked, bound: {below: 0.1},
+     name: peak joint command rate while the task is blocked,
+     note: "(held: no joint driven along the null space; without the motion cap 100 %)"}
+  - {kind: joint_acceleration, window: blocked, bound: {below: 1},
      name: peak joint command acceleration while the task is blocked,
-     note: "(the spec gives no acceleration limits: see docs/math.md, a blocked task)"}
+     note: "(the spec gives no acceleration limits; without the motion cap 6,423 rad/s²)"}
