@@ -40,6 +40,7 @@ if str(ROOT) not in sys.path:
 import itasc_spec  # noqa: E402
 from benchmarks.limits_wired import wired_soak  # noqa: E402
 from itasc_spec.model.sns import null_space_joints, sns_joint_velocity  # noqa: E402
+from itasc_spec.spec.schema import DEFAULT_MOTION_RATIO  # noqa: E402
 from reference import limits_qp as ref  # noqa: E402
 from reference.problem import ref_problem  # noqa: E402
 from sampling.limit_cases import Case, Problems  # noqa: E402
@@ -136,22 +137,26 @@ def instructions(spec_path: Path) -> list[tuple[str, int, int | None]]:
 def lp_comparison(spec_path: Path, cases: int, seed: int) -> list[tuple[str, ...]]:
     model = itasc_spec.load(spec_path)
     problem = ref_problem(model)
+    ratio = model.spec.solver.motion_ratio
     out = []
     for accel in (math.inf, 50.0):
         p = Problems(model, problem, accel)
         for damping in (0.0, None):
             rng = np.random.default_rng(seed)
-            vs_y, vs_star, infeasible = [], [], 0
+            vs_y, vs_star, infeasible, capped = [], [], 0, 0
             for _ in range(cases):
                 case = p.case(rng, damping)
                 qdot, s, _ = p.solve(case)
                 assert np.all(qdot >= case.lb) and np.all(qdot <= case.ub)
                 for target, ratios in ((case.ydot, vs_y), (case.a @ case.eq8(), vs_star)):
-                    s_opt = ref.max_scaling(case.a, target, case.lb, case.ub)
-                    if s_opt is None:
+                    # the reference with the same motion cap (docs/math.md, "A blocked task")
+                    w = case.joint_weights
+                    opt = ref.capped(case.a, target, w, case.lb, case.ub, ratio)
+                    if opt is None:
                         infeasible += ratios is vs_y
                         continue
-                    ratios.append(s / s_opt if s_opt > 0 else 1.0)
+                    capped += ratios is vs_star and opt.capped
+                    ratios.append(s / opt.s if opt.s > 0 else 1.0)
             mode = "velocity+position" if math.isinf(accel) else "acceleration 50"
             lam = "λ = 0" if damping == 0.0 else "random λ ≤ 0.1"
             for name, r in (("ẏ_d°", vs_y), ("ẏ*", vs_star)):
@@ -160,6 +165,7 @@ def lp_comparison(spec_path: Path, cases: int, seed: int) -> list[tuple[str, ...
                 row = (mode, lam, name, str(a.size), *(f"{v:.4f}" for v in stats))
                 out.append((*row, f"{np.mean(a >= 0.95):.2%}"))
             out.append((mode, lam, "(LP infeasible for ẏ_d°)", str(infeasible), *[""] * 5))
+            out.append((mode, lam, "(ẏ*: moved by the motion cap)", str(capped), *[""] * 5))
     return out
 
 
@@ -185,8 +191,8 @@ def redundancy(cases: int, seed: int) -> list[tuple[str, ...]]:
             case = Case(c.a[rows], c.ydot[rows], np.ones(n), np.ones(m), 0.0, lo, hi)
             q, s = (np.asarray(v).ravel() for v in f(*case.args()))
             assert np.all(q >= lo) and np.all(q <= hi)
-            s_opt = ref.max_scaling(case.a, case.ydot, lo, hi)
-            ratios.append(s[0] / s_opt if s_opt else 1.0)
+            opt = ref.capped(case.a, case.ydot, case.joint_weights, lo, hi, DEFAULT_MOTION_RATIO)
+            ratios.append(s[0] / opt.s if opt is not None and opt.s > 0 else 1.0)
         r = np.array(ratios)
         stats = (r.min(), np.quantile(r, 0.01), np.median(r))
         row = (f"{n - m} (rows {rows})", str(r.size), *(f"{v:.4f}" for v in stats))

@@ -68,6 +68,7 @@ def joint_velocity_bounds(
 class Optimum:
     s: float  # the largest task scaling
     qdot: np.ndarray  # the least W_q-norm joint velocity at that scaling
+    capped: bool = False  # moved by the motion cap (:func:`capped`)
 
 
 def max_scaling(a: np.ndarray, ydot: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float | None:
@@ -170,9 +171,9 @@ def capped(
     if within(opt.s, opt.qdot):
         return opt
     if s_u is None:
-        return Optimum(0.0, np.clip(0.0, lb, ub))
+        return Optimum(0.0, np.clip(0.0, lb, ub), True)
     # q̇(λ) = s(λ) q̇⁰ + λ n*, n* = q̇* − s* q̇⁰ ∈ ker A (W-orthogonal to q̇⁰):
     # ‖q̇(λ)‖² = s(λ)² ‖q̇⁰‖² + λ² ‖n*‖² ≤ κ² s(λ)² ‖q̇⁰‖²  ⇔  λ ‖n*‖ ≤ √(κ² − 1) s(λ) ‖q̇⁰‖
     task = np.sqrt(ratio**2 - 1) * norm(q0)
     lam = task * s_u / (norm(opt.qdot - opt.s * q0) - task * (opt.s - s_u))
-    return Optimum(s_u + lam * (opt.s - s_u), s_u * q0 + lam * (opt.qdot - s_u * q0))
+    return Optimum(s_u + lam * (opt.s - s_u), s_u * q0 + lam * (opt.qdot - s_u * q0), True)

@@ -402,8 +402,10 @@ def check_run(run: Run, steps: int, limits: bool | None = None, key: str = "") -
     missing = [k for k in kinds if counts.get(k, 0) == 0]
     assert not missing, (missing, counts)
     if limits:  # never too fast: no warning of it, and on inputs of ordinary size nothing held
-        # as implausible (an inf of a singular solve is NONFINITE_RESULT too; a set-point rate
-        # of DBL_MAX gives an eq. 8 result whose size SNS does not scale: held, as today's)
+        # as implausible alone (an inf of a singular solve is NONFINITE_RESULT too, a step
+        # whose closure did not converge, from a hostile χ_f state, CLOSURE_NOT_CONVERGED: its
+        # eq. 8 can be finite with a 1-norm that overflows, passed on as it is and held; a
+        # set-point rate of DBL_MAX gives an eq. 8 result whose size SNS does not scale: held)
         assert counts["velocity_limit"] == counts["implausible_moderate"] == 0, counts
     # a step sets it only on parameters written out of range behind set_params's back
     assert counts["invalid_params"] == counts["tampered_steps"], counts

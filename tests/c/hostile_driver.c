@@ -441,7 +441,10 @@ static int checked_step(HD_CTRL *c, const HD_INPUTS *in) {
     }
     if (status & HD_HOLDS) {
         ++steps_held;
-        implausible_moderate += (status & HD_IMPLAUSIBLE_RESULT) && !(status & HD_NONFINITE_RESULT)
+        /* held as implausible and for no other reason (a step whose closure did not converge,
+           or whose eq. 8 is not finite, is held for that already) */
+        implausible_moderate += (status & HD_IMPLAUSIBLE_RESULT)
+                                && !(status & (HD_HOLDS & ~HD_IMPLAUSIBLE_RESULT))
                                 && hd_moderate((const double *)in, N_INPUT_DOUBLES);
         HD_CHECK(!(status & (HD_VELOCITY_LIMIT | HD_JOINT_LIMIT | HD_SATURATED | HD_TASK_SCALED |
                              HD_CONTACT_LOST)),
