@@ -84,8 +84,9 @@ def test_scaling_against_the_lp_and_qp(spec_path, damping, accel: float) -> None
     """s_SNS / s_opt, s_opt the LP's largest s with A q̇ = s ẏ in the box, never a bound
     violated. SNS scales ẏ* = A q̇⁰ (= ẏ_d° when λ = 0); with one degree of redundancy left it
     is the LP's optimum, and q̇ the QP's (least W_q-norm at that s), both held to the motion
-    cap κ (``ref.capped``: the rule is part of the problem, docs/math.md "A blocked task"). The issue's comparison with
-    ẏ = ẏ_d° under damping (SNS is not the optimum there: ẏ* ≠ ẏ_d°) is in
+    cap κ (``ref.capped``: the rule is part of the problem, docs/math.md "A blocked task").
+    The issue's comparison with ẏ = ẏ_d° under damping (SNS is not the optimum there:
+    ẏ* ≠ ẏ_d°) is in
     ``benchmarks/limits_soak.py``; here it is checked for λ = 0, where the two agree."""
     p = problems(spec_path, accel)
     rng = np.random.default_rng(17)
