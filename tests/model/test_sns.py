@@ -90,7 +90,7 @@ def test_scaling_against_the_lp_and_qp(spec_path, damping, accel: float) -> None
     ``benchmarks/limits_soak.py``; here it is checked for λ = 0, where the two agree."""
     p = problems(spec_path, accel)
     rng = np.random.default_rng(17)
-    ratios, q_err, qp_failed, infeasible = [], [], 0, 0
+    ratios, q_err, qp_failed, infeasible, capped = [], [], 0, 0, 0
     for _ in range(45):
         case = p.case(rng, damping)
         qdot, s, _ = p.solve(case)
@@ -101,7 +101,8 @@ def test_scaling_against_the_lp_and_qp(spec_path, damping, accel: float) -> None
             infeasible += 1  # cannot make up for it within their acceleration)
             assert s == 0.0
             continue
-        ratios.append(s / opt.s if opt.s > 0 else 1.0)
+        capped += opt.capped
+        ratios.append(s / opt.s if opt.s > 0 else (1.0 if s == 0 else math.inf))
         if abs(s - opt.s) <= 1e-6 * max(opt.s, 1e-3):
             if np.all(np.isfinite(opt.qdot)):
                 q_err.append(float(np.abs(qdot - opt.qdot).max()))
@@ -111,7 +112,7 @@ def test_scaling_against_the_lp_and_qp(spec_path, damping, accel: float) -> None
     summary = (
         f"min={r.min():.6f} p1={np.quantile(r, 0.01):.6f} median={np.median(r):.6f} "
         f"max={r.max():.6f} share>=0.95={np.mean(r >= 0.95):.4f} qp_failed={qp_failed} "
-        f"infeasible={infeasible}"
+        f"infeasible={infeasible} capped={capped}"
     )
     print(summary)  # shown with pytest -s
     assert len(ratios) >= 30, summary
