@@ -225,11 +225,13 @@ def _motion_cap(
     w: ca.SX,
     ratio: float,
 ) -> tuple[ca.SX, list[ca.SX]]:
-    """SNS's result (s_c, q̇_c) moved towards iteration 0's (s_u, q̇_u: the uniform scaling, or
-    the box's point nearest 0 with s = −1 when none fits) until the joint motion is within the
-    cap: ``q̇ = q̇_c + μ (q̇_u − q̇_c)``, the least μ ∈ [0, 1] with ‖n‖_W ≤ √(κ² − 1) s ‖q̇⁰‖_W,
-    n = q̇ − s q̇⁰ the null-space part (docs/math.md, "A blocked task"). μ = 0, q̇_c in every
-    bit, where the cap holds (or a norm overflows: NaN compares false)."""
+    """SNS's result (s_c, q̇_c) held to the motion cap κ = ``ratio`` (docs/math.md, "A blocked
+    task"): where ‖n_c‖_W > √(κ² − 1) s_c ‖q̇⁰‖_W (n = q̇ − s q̇⁰, the null-space part), the
+    point ``q̇_u + λ (q̇_c − q̇_u)``, ``s_u + λ (s_c − s_u)`` of the segment to iteration 0's
+    result (s_u, q̇_u: the uniform scaling, ρ = 1; or the box's point nearest 0 with s = −1
+    when none fits) with the largest λ ∈ [0, 1) within the cap; else q̇_c in every bit (also
+    where a norm overflows: NaN compares false). From the uniform end, so that a small λ
+    gives s and q̇ exact relative to their size (no cancellation)."""
     (s_c, q_c), (s_u, q_u) = best, uniform
     n = len(q0)
     s_c0, s_u0 = ca.fmax(s_c, 0), ca.fmax(s_u, 0)
@@ -238,13 +240,14 @@ def _motion_cap(
     )
     null = [q_c[i] - s_c0 * q0[i] for i in range(n)]
     null_size = ca.sqrt(sum((w[i] * null[i] * null[i] for i in range(1, n)), w[0] * null[0] ** 2))
-    # along the segment ‖n‖ = (1 − μ) ‖n_c‖ and s = s_c − μ (s_c − s_u): the cap is
-    # (1 − μ) D ≤ N with D = ‖n_c‖ − task (s_c − s_u), N = task · s_u
+    # on the segment n = λ n_c (n_u = 0) and s = s_u + λ (s_c − s_u): the cap is λ D ≤ N with
+    # D = ‖n_c‖ − task (s_c − s_u), N = task · s_u (0 when no uniform scaling fits: λ = 0)
     over = null_size - task * (s_c0 - s_u0)
     room = task * s_u0
-    mu = ca.if_else(over > room, (over - room) / over, 0)
-    q = [q_c[i] + mu * (q_u[i] - q_c[i]) for i in range(n)]
-    return s_c + mu * (s_u - s_c), q
+    keep = ca.logic_not(over > room)
+    lam = room / ca.if_else(keep, 1, over)  # over > room ≥ 0 where it is used
+    q = [select(keep, q_c[i], q_u[i] + lam * (q_c[i] - q_u[i])) for i in range(n)]
+    return select(keep, s_c, s_u + lam * (s_c - s_u)), q
 
 
 def sns_joint_velocity(
