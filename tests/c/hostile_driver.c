@@ -120,9 +120,10 @@ static long set_params_period = 0; /* in range, refused: not the period init fix
 static long uninit_steps = 0, uninit_refusals = 0; /* on controllers init never accepted */
 static long injected_steps = 0, huge_steps = 0, special_steps = 0, w_zero = 0, w_one = 0;
 static long taken_fast = 0, taken_fast_ok = 0;
-/* held as implausible on inputs of ordinary size (every |x| <= 1e100): with the joint limits on
- * there is none (a set-point rate of DBL_MAX gives an eq. 8 result too large to scale, held so,
- * and an inf of a singular solve is also NONFINITE_RESULT) */
+/* held as implausible alone on inputs of ordinary size (every |x| <= 1e100): with the joint
+ * limits on there is none (a set-point rate of DBL_MAX gives an eq. 8 result too large to scale,
+ * held so; an inf of a singular solve is also NONFINITE_RESULT; a step whose closure did not
+ * converge, from a hostile chi_f state, is held for that) */
 static long implausible_moderate = 0;
 
 static int hd_moderate(const double *x, int n) {
