@@ -6,7 +6,7 @@
  * Use:  cylinder_lwr_controller c;              (all memory, sizeof is a compile-time constant)
  *       cylinder_lwr_init(&c, 0, q0);          (default parameters; q_cmd = q0, loop closed)
  *       every period: fill a cylinder_lwr_inputs, cylinder_lwr_step(&c, &in, &out), send out.q_cmd.
- * No heap, no globals or statics: any number of controllers may run in one process.
+ * No heap, no globals, no mutable statics: any number of controllers may run in one process.
  * Matrices are column-major. Units: [rad|m] means rad for revolute, m for prismatic joints
  * (and for rotational / translational feature coordinates).
  */

@@ -289,7 +289,7 @@ static void cylinder_lwr_hold(const cylinder_lwr_controller *c, cylinder_lwr_out
 
 int cylinder_lwr_close_loop(cylinder_lwr_controller *c, const cylinder_lwr_num q[CYLINDER_LWR_NQ], cylinder_lwr_num chi_f[CYLINDER_LWR_NCHI]) {
     /* as itasc_spec.model.startup.search: every arithmetic operation is in the kernel */
-    const cylinder_lwr_num ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
+    static const cylinder_lwr_num ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
     cylinder_lwr_num best[CYLINDER_LWR_NT];
     const cylinder_lwr_num *arg[4];
     cylinder_lwr_num *res[3];
@@ -406,22 +406,22 @@ static int cylinder_lwr_params_ok(const cylinder_lwr_params *p) {
 static int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, const cylinder_lwr_inputs *in) {
     int status = CYLINDER_LWR_OK;
     {
-        const cylinder_lwr_num lo[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_PLAUSIBLE_MIN;
-        const cylinder_lwr_num hi[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_PLAUSIBLE_MAX;
+        static const cylinder_lwr_num lo[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_PLAUSIBLE_MIN;
+        static const cylinder_lwr_num hi[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_PLAUSIBLE_MAX;
         if (cylinder_lwr_outside(in->q, lo, hi, CYLINDER_LWR_NQ)) {
             status |= CYLINDER_LWR_IMPLAUSIBLE_MEASUREMENT;
         }
     }
     {
-        const cylinder_lwr_num lo[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MIN;
-        const cylinder_lwr_num hi[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
+        static const cylinder_lwr_num lo[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MIN;
+        static const cylinder_lwr_num hi[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
         if (cylinder_lwr_outside(in->tau_ext, lo, hi, CYLINDER_LWR_NQ)) {
             status |= CYLINDER_LWR_IMPLAUSIBLE_MEASUREMENT;
         }
     }
     {
-        const cylinder_lwr_num lo[CYLINDER_LWR_NY] = CYLINDER_LWR_Y_D_PLAUSIBLE_MIN;
-        const cylinder_lwr_num hi[CYLINDER_LWR_NY] = CYLINDER_LWR_Y_D_PLAUSIBLE_MAX;
+        static const cylinder_lwr_num lo[CYLINDER_LWR_NY] = CYLINDER_LWR_Y_D_PLAUSIBLE_MIN;
+        static const cylinder_lwr_num hi[CYLINDER_LWR_NY] = CYLINDER_LWR_Y_D_PLAUSIBLE_MAX;
         if (cylinder_lwr_outside(in->y_d, lo, hi, CYLINDER_LWR_NY)) {
             status |= CYLINDER_LWR_IMPLAUSIBLE_SETPOINT;
         }
@@ -435,8 +435,8 @@ static int cylinder_lwr_implausible_inputs(const cylinder_lwr_controller *c, con
 /* status bits of set-points that demand more of the joints than is plausible, through the
  * kernel's A (NY x NQ) and C_y, column-major: sums in the order of the model's rules */
 static int cylinder_lwr_demands(const cylinder_lwr_inputs *in, const cylinder_lwr_outputs *out) {
-    const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
-    const cylinder_lwr_num tau_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
+    static const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
+    static const cylinder_lwr_num tau_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_TAU_EXT_PLAUSIBLE_MAX;
     cylinder_lwr_num reach[CYLINDER_LWR_NY]; /* the largest |ydot_i| the joints give at QDOT_IMPLAUSIBLE */
     cylinder_lwr_num rate[CYLINDER_LWR_NY];
     cylinder_lwr_num acc;
@@ -578,7 +578,7 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
     (void)cylinder_lwr_kernel(c->arg, c->res, c->iw, c->w);
     status |= cylinder_lwr_check(&c->init_out);
     if (status & (CYLINDER_LWR_CLOSURE_NOT_CONVERGED | CYLINDER_LWR_NONFINITE_RESULT)) {
-        const cylinder_lwr_num ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
+        static const cylinder_lwr_num ws[CYLINDER_LWR_NCHI] = CYLINDER_LWR_WARM_START;
         for (i = 0; i < CYLINDER_LWR_NCHI; ++i) {
             c->chi_f[i] = ws[i];
         }
@@ -590,7 +590,7 @@ int cylinder_lwr_init(cylinder_lwr_controller *c, const cylinder_lwr_params *par
 
 int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in, cylinder_lwr_outputs *out) {
     int i, status;
-    const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
+    static const cylinder_lwr_num qdot_implausible[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_IMPLAUSIBLE;
     if (c->ready != CYLINDER_LWR_READY) {
         cylinder_lwr_refuse(in, out);
         return out->status;
@@ -628,9 +628,9 @@ int cylinder_lwr_step(cylinder_lwr_controller *c, const cylinder_lwr_inputs *in,
     if (status & CYLINDER_LWR_HOLDS) {
         cylinder_lwr_hold(c, out);
     } else {
-        const cylinder_lwr_num qdot_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_MAX;
-        const cylinder_lwr_num q_min[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MIN;
-        const cylinder_lwr_num q_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MAX;
+        static const cylinder_lwr_num qdot_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_QDOT_MAX;
+        static const cylinder_lwr_num q_min[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MIN;
+        static const cylinder_lwr_num q_max[CYLINDER_LWR_NQ] = CYLINDER_LWR_Q_MAX;
         for (i = 0; i < CYLINDER_LWR_NQ; ++i) {
             c->q_cmd[i] = out->q_cmd[i];
             if (fabs(out->qdot_d[i]) > qdot_max[i]) {

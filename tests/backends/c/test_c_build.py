@@ -48,9 +48,12 @@ def test_sources_are_embedded_clean(built: Built) -> None:
         code = re.sub(r'"[^"\n]*"', '""', code)
         for word in ("malloc", "calloc", "realloc", "free", "alloca", "goto"):
             assert not re.search(rf"\b{word}\b", code), (path.name, word)
-        # static only for functions (internal linkage), never a static variable
+        # static for functions (internal linkage) and read-only tables (.rodata, initialised
+        # from the header's macros), never a mutable static variable
         for decl in re.findall(r"\bstatic\b[^;{]*", code):
-            assert re.fullmatch(r"static (?:int|void|\w+_num) \w+\([^)]*\) ", decl), decl
+            function = re.fullmatch(r"static (?:int|void|\w+_num) \w+\([^)]*\) ", decl)
+            table = re.fullmatch(r"static const \w+_num \w+\[[\w ]+\] = [A-Z0-9_]+", decl)
+            assert function or table, decl
         for decl in re.findall(r"\b(?:double|int)\s+\**\s*\w+\s*\[([^\]]*)\]", code):
             assert re.fullmatch(r"[0-9A-Z_ *+?:>()]+", decl), (path.name, decl)  # no VLA
     # no data or bss symbols in the object (no mutable globals or statics), no unbounded stack
