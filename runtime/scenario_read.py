@@ -10,6 +10,7 @@ The names of outputs, joints and objects are checked against a spec by
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -357,14 +358,7 @@ class _Reader:
 
     def _hand(self, node: Node, key: str) -> SpringHand:
         m = Mapping(node, key, ("start", "stop", "velocity", "stiffness", "damping"))
-        start, stop = self.time(m, "start", key), self.time(m, "stop", key)
-        if stop <= start:
-            raise SpecError(
-                m.key_loc("stop"),
-                f"{key}.stop",
-                f"{stop:g} s is not after the start ({start:g} s)",
-                "stop > start",
-            )
+        start, stop = self.interval(m, key)
         v = as_vector(m.require("velocity", "[vx, vy, vz] m/s"), f"{key}.velocity", 3)
         return SpringHand(
             start,
@@ -373,6 +367,18 @@ class _Reader:
             self.positive(m, "stiffness", key, "N/m"),
             self.positive(m, "damping", key, "N·s/m", zero=True),
         )
+
+    def interval(self, m: Mapping, key: str) -> tuple[float, float]:
+        """``start`` and ``stop`` of ``m`` [s], the stop after the start."""
+        start, stop = self.time(m, "start", key), self.time(m, "stop", key)
+        if stop <= start:
+            raise SpecError(
+                m.key_loc("stop"),
+                f"{key}.stop",
+                f"{stop:g} s is not after the start ({start:g} s)",
+                "stop > start",
+            )
+        return start, stop
 
     def positive(self, m: Mapping, name: str, key: str, unit: str, zero: bool = False) -> float:
         node = m.require(name, unit)
@@ -398,23 +404,8 @@ class _Reader:
                 f"'{signal}' is not a measured input",
                 ", ".join(MEASURED),
             )
-        kind_node = m.require("kind", ", ".join(FAULT_KINDS))
-        kind = as_str(kind_node, f"{key}.kind")
-        if kind not in FAULT_KINDS:
-            raise SpecError(
-                kind_node.loc,
-                f"{key}.kind",
-                f"unknown fault '{kind}'",
-                ", ".join(FAULT_KINDS),
-            )
-        start, stop = self.time(m, "start", key), self.time(m, "stop", key)
-        if stop <= start:
-            raise SpecError(
-                m.key_loc("stop"),
-                f"{key}.stop",
-                f"{stop:g} s is not after the start ({start:g} s)",
-                "stop > start",
-            )
+        kind = _kind(m, key, FAULT_KINDS, "fault")
+        start, stop = self.interval(m, key)
         joints = None
         if (j := m.get("joints")) is not None:
             joints = tuple(
@@ -451,23 +442,8 @@ class _Reader:
         """``{surface: OBJECT, kind: remove, start, stop}``: a loss of contact."""
         m = Mapping(node, key, ("surface", "kind", "start", "stop"))
         obj = as_str(m.require("surface", "a surface of the environment"), f"{key}.surface")
-        kind_node = m.require("kind", ", ".join(SURFACE_FAULTS))
-        kind = as_str(kind_node, f"{key}.kind")
-        if kind not in SURFACE_FAULTS:
-            raise SpecError(
-                kind_node.loc,
-                f"{key}.kind",
-                f"unknown surface fault '{kind}'",
-                ", ".join(SURFACE_FAULTS),
-            )
-        start, stop = self.time(m, "start", key), self.time(m, "stop", key)
-        if stop <= start:
-            raise SpecError(
-                m.key_loc("stop"),
-                f"{key}.stop",
-                f"{stop:g} s is not after the start ({start:g} s)",
-                "stop > start",
-            )
+        kind = _kind(m, key, SURFACE_FAULTS, "surface fault")
+        start, stop = self.interval(m, key)
         return Fault("surface", kind, start, stop, loc=node.loc, key=key, object=obj)
 
     def _environment(self) -> Environment:
@@ -514,6 +490,15 @@ class _Reader:
         return TableRow(number, **text)
 
     # ---- what the run measures
+
+
+def _kind(m: Mapping, key: str, kinds: Sequence[str], what: str) -> str:
+    """The required ``kind`` of ``m``, one of ``kinds``; otherwise "unknown WHAT 'text'"."""
+    node = m.require("kind", ", ".join(kinds))
+    kind = as_str(node, f"{key}.kind")
+    if kind not in kinds:
+        raise SpecError(node.loc, f"{key}.kind", f"unknown {what} '{kind}'", ", ".join(kinds))
+    return kind
 
 
 def _steps(node: Node, key: str, lo: int, hi: int) -> int:
