@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from itasc_spec.model import Model
+from reference.numpy_controller import RefProblem
 from reference.problem import ref_problem as ref_problem  # the tests import it from here
 from sampling.states import CYLINDER_SPEC as CYLINDER_SPEC  # the tests import these from here
 from sampling.states import ROOT
@@ -47,6 +48,21 @@ def plausible_torque(model: Model) -> np.ndarray:
     sig = next(s for s in model.inputs if s.name == "tau_ext")
     assert sig.plausible is not None
     return np.array([hi for _, hi in sig.plausible])
+
+
+def implausible_or_far_state(
+    model: Model, problem: RefProblem, rng: np.random.Generator, k: int
+) -> dict[str, np.ndarray]:
+    """A random state for the implausible-result tests: every fourth (k % 4 == 0) with torques
+    beyond the plausible ones (held before the kernel runs), the others plausible with their
+    set-points far within their ranges (a rotation up to 31 rad), so |qdot_d| has any size."""
+    state = random_state(model, problem, rng)
+    if k % 4 == 0:
+        state["tau_ext"] = state["tau_ext"] * 10.0 ** rng.uniform(3, 30)
+    else:
+        angle = np.array([not r.linear for r in model.rows])
+        state["y_d"] = state["y_d"] * np.where(angle, 10.0 ** rng.uniform(0, 1.5, model.m), 1)
+    return state
 
 
 def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:

@@ -19,7 +19,13 @@ from itasc_spec.backends.casadi import CasadiController
 from itasc_spec.model import Model
 from itasc_spec.model.status import Tolerances
 from itasc_spec.ranges import PARAMETERS, parameter_range
-from tests.conftest import CYLINDER_SPEC, plausible_torque, random_state, ref_problem
+from tests.conftest import (
+    CYLINDER_SPEC,
+    implausible_or_far_state,
+    plausible_torque,
+    random_state,
+    ref_problem,
+)
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)
@@ -130,12 +136,7 @@ def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit(built_o
     rng = np.random.default_rng(12)
     seen = {True: 0, False: 0}
     for k in range(300):
-        state = random_state(model, problem, rng)
-        if k % 4 == 0:  # beyond the plausible torques: held before the kernel runs
-            state["tau_ext"] = state["tau_ext"] * 10.0 ** rng.uniform(3, 30)
-        else:  # plausible, and set-points far within their ranges: |qdot_d| of any size
-            angle = np.array([not r.linear for r in model.rows])  # a rotation: up to 31 rad
-            state["y_d"] = state["y_d"] * np.where(angle, 10.0 ** rng.uniform(0, 1.5, model.m), 1)
+        state = implausible_or_far_state(model, problem, rng, k)
         params = {n: state[n] for n in lib.controller().params}
         c = lib.controller(params)
         c.set_state(state["q_cmd"], state["chi_f_guess"])

@@ -16,7 +16,7 @@ from itasc_spec.backends.c import CLibrary, Status, emit_and_build, load
 from itasc_spec.backends.c.config import HOLDS, CConfig
 from itasc_spec.model import Model
 from itasc_spec.ranges import PARAMETERS, parameter_range
-from tests.conftest import CYLINDER_SPEC, random_state, ref_problem
+from tests.conftest import CYLINDER_SPEC, implausible_or_far_state, ref_problem
 
 if shutil.which("gcc") is None:
     pytest.skip("gcc is needed to build the generated C", allow_module_level=True)
@@ -183,12 +183,7 @@ def test_implausible_result_is_exactly_a_qdot_beyond_ten_times_the_limit_in_floa
     rng = np.random.default_rng(12)
     seen = {True: 0, False: 0}
     for k in range(240):
-        state = random_state(model, problem, rng)
-        if k % 4 == 0:  # beyond the plausible torques: held before the kernel runs
-            state["tau_ext"] = state["tau_ext"] * 10.0 ** rng.uniform(3, 30)
-        else:  # plausible, and set-points far within their ranges: |qdot_d| of any size
-            angle = np.array([not r.linear for r in model.rows])  # a rotation: up to 31 rad
-            state["y_d"] = state["y_d"] * np.where(angle, 10.0 ** rng.uniform(0, 1.5, model.m), 1)
+        state = implausible_or_far_state(model, problem, rng, k)
         params = {n: state[n] for n in lib.controller().params}
         c = lib.controller(params)
         c.set_state(state["q_cmd"], state["chi_f_guess"])
